@@ -1,0 +1,1 @@
+"""Ffowcs Williams-Hawkings Formulation 1A acoustics and BPF spectra."""

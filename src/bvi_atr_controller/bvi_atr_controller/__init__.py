@@ -1,0 +1,1 @@
+"""Multicyclic active-twist BVI controller."""

@@ -1,0 +1,22 @@
+cmake_minimum_required(VERSION 3.8)
+project(bvi_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/RotorInfo.msg"
+  "msg/BladeState.msg"
+  "msg/SurfacePressure.msg"
+  "msg/MicrophoneSignals.msg"
+  "msg/BpfHarmonics.msg"
+  "msg/NoiseMap.msg"
+  "msg/AtrCommand.msg"
+  "msg/ControlStatus.msg"
+  "srv/EvaluateControl.srv"
+  DEPENDENCIES std_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,24 @@
+# Periodic aeroelastic response of one blade over one revolution (blade 1).
+# Arrays are flat, row-major; dimensions from n_azimuth, n_radial, n_torsion_modes.
+std_msgs/Header header
+uint32 revolution
+uint32 control_step
+string model                   # "full" or "torsion_only"
+uint32 n_azimuth
+uint32 n_radial
+uint32 n_torsion_modes
+float64[] azimuth_rad          # [N_psi]
+float64[] radius_m             # [N_r]
+float64[] cn_m2                # [N_psi x N_r] normal-force coefficient times Mach^2
+float64[] torsion_rad          # [N_psi x N_r] elastic torsion
+float64[] flap_m               # [N_psi x N_r] flap displacement
+float64[] lag_m                # [N_psi x N_r] lag displacement
+float64[] torsion_modal        # [N_psi x N_tm] torsional Lagrangian coordinates (rad)
+float64[] hub_loads            # [N_psi x 6] Fx Fy Fz (N) Mx My Mz (N m), hub axes
+float64[] hub_loads_nbrev_amplitude  # [6] N_b/rev vibratory amplitude of hub_loads
+float64 thrust_n
+float64[] trim_controls_rad    # collective, lateral cyclic (cos), longitudinal cyclic (sin)
+float64 residual               # relative periodicity residual of the solution
+float64 trim_residual_n        # thrust residual
+bool converged
+float64 solve_wall_s

@@ -1,0 +1,1 @@
+"""Aeroelastic rotor simulator with free-wake BEM aerodynamics."""
