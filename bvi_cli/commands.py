@@ -1,0 +1,68 @@
+"""Command dispatch of bvi.py (runs inside the bootstrapped environment)."""
+import importlib
+import subprocess
+import sys
+
+from .bootstrap import ROOT
+
+# command -> (module, function, one-line help); modules are imported only when used.
+COMMANDS = {
+    "bootstrap": ("bvi_cli.commands", "_bootstrap_done", "set up .venv and build bvi_msgs, then exit"),
+    "test": ("bvi_cli.commands", "run_tests", "run the whole test suite (what .ci/run calls)"),
+    "demo": ("bvi_cli.launch", "demo_main", "closed-loop default case, all nodes, recorded to a bag"),
+    "run": ("bvi_cli.launch", "run_main", "run the system on any case: run --config FILE"),
+    "replay": ("bvi_cli.replay", "main", "offline analysis of a bag: figures + numbers"),
+    "view": ("bvi_cli.view", "main", "rerun recording of a bag"),
+    "study": ("bvi_cli.study", "main", "reproduce the paper's study and write report/"),
+    "bench": ("bvi_cli.bench", "main", "run the benchmarks, write BENCHMARKS.md"),
+    "sim": ("bvi_rotor_sim.driver", "main", "rotor simulator standalone driver"),
+    "acoustics": ("bvi_acoustics.driver", "main", "FW-H acoustics standalone driver"),
+    "control": ("bvi_atr_controller.driver", "main", "controller standalone driver"),
+    "env": ("bvi_cli.commands", "print_env", "print the shell exports of the environment"),
+}
+
+
+def print_help() -> None:
+    print("usage: python3 bvi.py <command> [options]\n\ncommands:")
+    for name, (_, _, text) in COMMANDS.items():
+        print(f"  {name:<10} {text}")
+
+
+def _bootstrap_done(argv) -> int:
+    print("environment ready: .venv and ros2_ws/install are up to date")
+    return 0
+
+
+def print_env(argv) -> int:
+    import os
+    for key in ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "PATH", "VIRTUAL_ENV"):
+        print(f"export {key}='{os.environ.get(key, '')}'")
+    return 0
+
+
+def run_tests(argv) -> int:
+    """pytest over tests/; exit 5 (no tests collected) counts as failure."""
+    command = [sys.executable, "-m", "pytest", *argv]
+    code = subprocess.call(command, cwd=str(ROOT))
+    return 1 if code == 5 else code
+
+
+def dispatch(argv) -> int:
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print_help()
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"bvi.py: unknown command '{name}'; known: {', '.join(COMMANDS)}", file=sys.stderr)
+        return 2
+    module_name, function_name, _ = COMMANDS[name]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        if error.name and module_name.startswith(error.name):
+            print(f"bvi.py {name}: not built yet ({module_name} does not exist in this checkout)",
+                  file=sys.stderr)
+            return 3
+        raise
+    result = getattr(module, function_name)(rest)
+    return int(result or 0)
