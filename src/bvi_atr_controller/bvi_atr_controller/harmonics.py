@@ -1,0 +1,164 @@
+"""Control variables u: Hann-windowed harmonics of the torsional Lagrangian coordinates (paper Sec. 3.1, 4.1).
+
+u (rad) holds the cosine and sine components, of harmonics k of the window period, of the first
+n_coordinates torsional coordinates; the twist increment of coordinate m is
+    dq_m(psi) = w(x) * sum_k (u_{m,kC} cos(2 pi k x) + u_{m,kS} sin(2 pi k x)),  x = (psi - psi_start) / width
+inside the window and 0 outside, w(x) = sin^2(pi x) the Hann window. Default layout (the paper's Table 2):
+[phiI_4C, phiI_4S, phiII_4C, phiII_4S, phiI_5C, phiI_5S, phiII_5C, phiII_5S].
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+_ROMAN = ("I", "II", "III", "IV", "V", "VI")
+
+
+class HarmonicsError(ValueError):
+    """Bad window specification or signal shape."""
+
+
+@dataclass(frozen=True)
+class WindowSpec:
+    """Azimuth window and the harmonics of its period that make up u."""
+
+    start_deg: float = 260.0
+    end_deg: float = 320.0
+    harmonics: tuple = (4, 5)
+    n_coordinates: int = 2
+
+    def __post_init__(self):
+        width = (self.end_deg - self.start_deg) % 360.0
+        if not 0.0 < width < 360.0:
+            raise HarmonicsError(f"window start_deg={self.start_deg}, end_deg={self.end_deg}: width must be in (0, 360) deg")
+        if len(self.harmonics) == 0 or any(int(k) != k or k < 1 for k in self.harmonics):
+            raise HarmonicsError(f"window harmonics={self.harmonics}: need positive integers")
+        if not 1 <= self.n_coordinates <= len(_ROMAN):
+            raise HarmonicsError(f"n_coordinates={self.n_coordinates}: allowed 1..{len(_ROMAN)}")
+
+    @property
+    def width_rad(self) -> float:
+        return np.deg2rad((self.end_deg - self.start_deg) % 360.0)
+
+    @property
+    def start_rad(self) -> float:
+        return np.deg2rad(self.start_deg % 360.0)
+
+    @property
+    def n_controls(self) -> int:
+        return 2 * len(self.harmonics) * self.n_coordinates
+
+    def layout(self):
+        """(coordinate index, harmonic k, 'C' or 'S') for each entry of u, in the paper's Table 2 order."""
+        return [(m, int(k), cs) for k in self.harmonics for m in range(self.n_coordinates) for cs in ("C", "S")]
+
+    def names(self):
+        return [f"phi{_ROMAN[m]}_{k}{cs}" for m, k, cs in self.layout()]
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "WindowSpec":
+        return cls(float(d.get("start_deg", 260.0)), float(d.get("end_deg", 320.0)),
+                   tuple(int(k) for k in d.get("harmonics", (4, 5))), int(d.get("n_coordinates", 2)))
+
+
+def window_coordinate(psi_rad, spec: WindowSpec):
+    """x = (psi - start)/width wrapped to [0, 1) from the window start, and the inside mask (x <= 1)."""
+    x = np.mod(np.asarray(psi_rad, dtype=float) - spec.start_rad, 2.0 * np.pi) / spec.width_rad
+    return x, x <= 1.0 + 1e-12
+
+
+def hann_window(psi_rad, spec: WindowSpec = WindowSpec()):
+    """Hann window w = sin^2(pi x) inside the azimuth window, 0 outside."""
+    x, inside = window_coordinate(psi_rad, spec)
+    return np.where(inside, np.sin(np.pi * x) ** 2, 0.0)
+
+
+def basis(psi_rad, spec: WindowSpec = WindowSpec(), derivative: int = 0):
+    """B (N_psi, n_controls): d^derivative/dpsi^derivative of the increment carried by a unit u_j (analytic)."""
+    if derivative not in (0, 1, 2):
+        raise HarmonicsError(f"derivative={derivative}: allowed 0, 1, 2")
+    x, inside = window_coordinate(psi_rad, spec)
+    a = 1.0 / spec.width_rad  # dx/dpsi
+    # w = (1 - cos 2 pi x)/2 and its x-derivatives
+    c1, s1 = np.cos(2 * np.pi * x), np.sin(2 * np.pi * x)
+    w = [(1.0 - c1) / 2.0, np.pi * s1, 2.0 * np.pi ** 2 * c1]
+    out = np.zeros((x.size, spec.n_controls))
+    for j, (_, k, cs) in enumerate(spec.layout()):
+        om = 2.0 * np.pi * k
+        ck, sk = np.cos(om * x), np.sin(om * x)
+        g = [ck, -om * sk, -om ** 2 * ck] if cs == "C" else [sk, om * ck, -om ** 2 * sk]
+        if derivative == 0:
+            v = w[0] * g[0]
+        elif derivative == 1:
+            v = (w[1] * g[0] + w[0] * g[1]) * a
+        else:
+            v = (w[2] * g[0] + 2.0 * w[1] * g[1] + w[0] * g[2]) * a * a
+        out[:, j] = np.where(inside, v, 0.0)
+    return out
+
+
+def coordinate_matrix(spec: WindowSpec = WindowSpec()):
+    """S (n_coordinates, n_controls): S[m, j] = 1 where u_j belongs to coordinate m."""
+    s = np.zeros((spec.n_coordinates, spec.n_controls))
+    for j, (m, _, _) in enumerate(spec.layout()):
+        s[m, j] = 1.0
+    return s
+
+
+def twist_increment(u_rad, psi_rad, spec: WindowSpec = WindowSpec(), derivative: int = 0):
+    """Increment of the torsional coordinates (N_psi, n_coordinates) commanded by u (or its psi-derivative)."""
+    u = check_u(u_rad, spec)
+    return basis(psi_rad, spec, derivative) @ (coordinate_matrix(spec) * u).T
+
+
+def check_u(u_rad, spec: WindowSpec = WindowSpec()):
+    u = np.asarray(u_rad, dtype=float).reshape(-1)
+    if u.size != spec.n_controls:
+        raise HarmonicsError(f"u_rad has {u.size} values, expected {spec.n_controls} ({', '.join(spec.names())})")
+    if not np.all(np.isfinite(u)):
+        raise HarmonicsError(f"u_rad contains NaN/inf: {u.tolist()}")
+    return u
+
+
+def fit_window_harmonics(psi_rad, signal, spec: WindowSpec = WindowSpec()):
+    """u that best reproduces a (N_psi, n_coordinates) increment on the window samples (least squares)."""
+    sig = np.asarray(signal, dtype=float)
+    psi = np.asarray(psi_rad, dtype=float)
+    if sig.ndim == 1:
+        sig = sig[:, None]
+    if sig.shape != (psi.size, spec.n_coordinates):
+        raise HarmonicsError(f"signal shape {sig.shape}, expected ({psi.size}, {spec.n_coordinates})")
+    _, inside = window_coordinate(psi, spec)
+    b = basis(psi, spec)[inside]
+    u = np.zeros(spec.n_controls)
+    for m in range(spec.n_coordinates):
+        cols = coordinate_matrix(spec)[m] > 0
+        u[cols] = np.linalg.lstsq(b[:, cols], sig[inside, m], rcond=None)[0]
+    return u
+
+
+def highpass_per_rev(signal, min_harmonic: int = 7):
+    """Content >= min_harmonic/rev of a signal sampled uniformly over one revolution along axis 0 (FFT)."""
+    sig = np.asarray(signal, dtype=float)
+    spec = np.fft.rfft(sig, axis=0)
+    spec[:min_harmonic] = 0.0
+    return np.fft.irfft(spec, n=sig.shape[0], axis=0)
+
+
+def window_spectrum(psi_rad, signal, spec: WindowSpec = WindowSpec(), n_harmonics: int = 10):
+    """Hann-windowed signal and its amplitude spectrum over the window period (paper's Figs 4-5).
+
+    Returns (x, windowed, harmonics, amplitude): x in [0, 1] of the samples inside the window,
+    windowed = w * signal there, amplitude_k = |2/width int w s exp(-i 2 pi k x) dpsi| (trapezoid).
+    """
+    psi = np.asarray(psi_rad, dtype=float)
+    sig = np.asarray(signal, dtype=float)
+    if sig.shape != psi.shape:
+        raise HarmonicsError(f"signal shape {sig.shape} differs from psi_rad shape {psi.shape}")
+    x, inside = window_coordinate(psi, spec)
+    order = np.argsort(x[inside])
+    xs, ws = x[inside][order], (hann_window(psi, spec) * sig)[inside][order]
+    k = np.arange(n_harmonics + 1)
+    ker = np.exp(-2j * np.pi * np.outer(k, xs))
+    coef = 2.0 * np.trapezoid(ker * ws, xs, axis=1)
+    coef[0] /= 2.0
+    return xs, ws, k, np.abs(coef)

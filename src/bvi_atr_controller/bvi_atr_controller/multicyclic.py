@@ -1,0 +1,209 @@
+"""Optimal multicyclic control law, the paper's Eq. (6), with cost, convergence and safety.
+
+Minimising J = z_n' Wz z_n + u_n' Wu u_n under z_n = z_{n-1} + T (u_n - u_{n-1}) (z_{n-1} measured at u_{n-1}):
+dJ/du_n = 0 -> (T'Wz T + Wu) u_n = T'Wz T u_{n-1} - T'Wz z_{n-1}, i.e. u_n = Gu u_{n-1} - Gz z_{n-1},
+Gu = D T'Wz T, Gz = D T'Wz, D = (T'Wz T + Wu)^-1.
+"""
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .harmonics import WindowSpec, basis, check_u, coordinate_matrix
+from .safety import SafetyError, SafetyLimits, check_output, feasible_fraction
+
+
+class ControlError(ValueError):
+    """Bad weights, tolerances or gradient shape."""
+
+
+def weight_matrix(w, n: int, name: str):
+    """Scalar, diagonal vector or full (n, n) symmetric positive semi-definite weight."""
+    a = np.asarray(w, dtype=float)
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.ndim == 1:
+        if a.size != n:
+            raise ControlError(f"{name}: {a.size} diagonal values, expected {n}")
+        a = np.diag(a)
+    if a.shape != (n, n):
+        raise ControlError(f"{name}: shape {a.shape}, expected ({n}, {n})")
+    if not np.all(np.isfinite(a)) or not np.allclose(a, a.T):
+        raise ControlError(f"{name}: must be finite and symmetric")
+    if np.linalg.eigvalsh(a).min() < -1e-12 * max(1.0, np.abs(a).max()):
+        raise ControlError(f"{name}: must be positive semi-definite (min eigenvalue {np.linalg.eigvalsh(a).min():.3g})")
+    return a
+
+
+def gains(t_matrix, wz, wu):
+    """(Gu, Gz) of Eq. (6) for the gradient T (n_z, n_u)."""
+    tw = t_matrix.T @ wz
+    h = tw @ t_matrix + wu
+    try:
+        c = np.linalg.cholesky(h)
+    except np.linalg.LinAlgError as exc:
+        raise ControlError("T'Wz T + Wu is singular: add control weight Wu or check T") from exc
+    gz = np.linalg.solve(c.T, np.linalg.solve(c, tw))
+    return gz @ t_matrix, gz
+
+
+def update(u_prev, z_prev, t_matrix, wz, wu):
+    """Eq. (6): u_n = Gu u_{n-1} - Gz z_{n-1}."""
+    gu, gz = gains(t_matrix, wz, wu)
+    return gu @ u_prev - gz @ z_prev
+
+
+def cost(z, u, wz, wu) -> float:
+    """J = z'Wz z + u'Wu u."""
+    return float(z @ wz @ z + u @ wu @ u)
+
+
+class ConstantGradient:
+    """A fixed gradient matrix (the 'global' controller, or a synthetic plant's T)."""
+
+    def __init__(self, t_matrix):
+        self.t_matrix = np.asarray(t_matrix, dtype=float)
+
+    def gradient(self, u_rad):
+        return self.t_matrix
+
+
+@dataclass
+class StepResult:
+    """What one control step decided (the ControlStatus and AtrCommand fields)."""
+
+    control_step: int
+    u_rad: np.ndarray  # command now in force (n_u,)
+    z_db: np.ndarray  # the output this step received (n_z,), NaN-filled when rejected
+    cost: float  # J of the received z at the command it was measured with (NaN when rejected)
+    converged: bool
+    state: str  # "controlling", "converged", "halving", "rejected", "fault"
+    message: str
+    limited: bool = False
+    step_halved: bool = False
+    rejected: bool = False
+    step_compute_s: float = 0.0
+    du_norm_rad: float = np.nan
+    cost_change_rel: float = np.nan
+    torque_nm: np.ndarray = None  # (2, N_psi) when an inverse is attached
+    azimuth_rad: np.ndarray = None
+    gradient: np.ndarray = field(default=None, repr=False)
+
+
+class Controller:
+    """Stateful multicyclic controller: step(z) -> StepResult, once per revolution."""
+
+    def __init__(self, gradient_model, wz=1.0, wu=0.0, *, n_outputs=None, u0=None,
+                 window: WindowSpec = WindowSpec(), limits: SafetyLimits = SafetyLimits(),
+                 du_tol_rad: float = 1e-5, dj_tol_rel: float = 1e-3, inverse=None):
+        self.model = ConstantGradient(gradient_model) if isinstance(gradient_model, np.ndarray) else gradient_model
+        self.window = window
+        self.n_u = window.n_controls
+        t0 = np.asarray(self.model.gradient(np.zeros(self.n_u)))
+        if t0.ndim != 2 or t0.shape[1] != self.n_u:
+            raise ControlError(f"gradient shape {t0.shape}, expected (n_z, {self.n_u})")
+        self.n_z = int(n_outputs or t0.shape[0])
+        if t0.shape[0] != self.n_z:
+            raise ControlError(f"gradient has {t0.shape[0]} rows, controller expects {self.n_z} outputs")
+        self.wz = weight_matrix(wz, self.n_z, "Wz")
+        self.wu = weight_matrix(wu, self.n_u, "Wu")
+        if not (du_tol_rad > 0 and dj_tol_rel > 0):
+            raise ControlError(f"tolerances du_tol_rad={du_tol_rad}, dj_tol_rel={dj_tol_rel}: must be > 0")
+        self.du_tol_rad, self.dj_tol_rel = float(du_tol_rad), float(dj_tol_rel)
+        self.limits, self.inverse = limits, inverse
+        # increment samples for the twist limit: 241 points over the window
+        self._twist_basis = basis(window.start_rad + np.linspace(0, window.width_rad, 241), window)
+        self._coord = coordinate_matrix(window)
+        self.u = np.zeros(self.n_u) if u0 is None else check_u(u0, window).copy()
+        self.step_index = 0
+        self._ref = None  # (u, z, J) of the last accepted measurement
+        self._halvings = 0
+        self._torque = self._torque_of(self.u)
+
+    # --- helpers ---
+    def _twist_samples(self, u):
+        return (self._twist_basis @ (self._coord * u).T).reshape(-1)
+
+    def twist_peak_rad(self, u) -> float:
+        return float(np.max(np.abs(self._twist_samples(u))))
+
+    def _torque_of(self, u):
+        return None if self.inverse is None else self.inverse.torque_nm(u)
+
+    def _limit(self, u_start, u_new):
+        """Scale the step u_start -> u_new back into the twist/torque limits; (u, message)."""
+        notes, s = [], 1.0
+        du = u_new - u_start
+        if self.twist_peak_rad(u_new) > self.limits.max_twist_rad:
+            s_t = feasible_fraction(self._twist_samples(u_start), self._twist_samples(du), self.limits.max_twist_rad)
+            notes.append(f"twist peak {np.rad2deg(self.twist_peak_rad(u_new)):.4f} deg > limit "
+                         f"{np.rad2deg(self.limits.max_twist_rad):.4f} deg")
+            s = min(s, s_t)
+        if self.inverse is not None and np.isfinite(self.limits.max_torque_nm):
+            t_new = self.inverse.torque_nm(u_new)
+            if np.max(np.abs(t_new)) > self.limits.max_torque_nm:
+                t_start = self.inverse.torque_nm(u_start)
+                s_q = feasible_fraction(t_start, t_new - t_start, self.limits.max_torque_nm)
+                notes.append(f"torque peak {np.max(np.abs(t_new)):.4g} N m > limit {self.limits.max_torque_nm:.4g} N m")
+                s = min(s, s_q)
+        if not notes:
+            return u_new, ""
+        return u_start + s * du, "limited: " + "; ".join(notes) + f"; step scaled by {s:.4f}"
+
+    def _feasible_start(self, u):
+        ok = self.twist_peak_rad(u) <= self.limits.max_twist_rad * (1 + 1e-12)
+        if ok and self.inverse is not None and np.isfinite(self.limits.max_torque_nm):
+            ok = np.max(np.abs(self.inverse.torque_nm(u))) <= self.limits.max_torque_nm * (1 + 1e-12)
+        return u if ok else np.zeros(self.n_u)
+
+    def _result(self, t_start, **kw):
+        self._torque = self._torque_of(self.u)
+        kw.setdefault("converged", False)
+        return StepResult(control_step=self.step_index, u_rad=self.u.copy(), torque_nm=self._torque,
+                          azimuth_rad=None if self.inverse is None else self.inverse.azimuth_rad,
+                          step_compute_s=time.perf_counter() - t_start, **kw)
+
+    # --- the step ---
+    def step(self, z_db) -> StepResult:
+        """Take the output measured with the command in force, return the next command."""
+        t_start = time.perf_counter()
+        self.step_index += 1
+        z, why = check_output(z_db, self.n_z)
+        if z is None:
+            return self._result(t_start, z_db=np.full(self.n_z, np.nan), cost=np.nan, state="rejected",
+                                message=why + "; last command stays in force", rejected=True)
+        j_now = cost(z, self.u, self.wz, self.wu)
+        ref = self._ref
+        if ref is not None and j_now > self.limits.max_cost_increase * ref[2] and self._halvings < self.limits.max_halvings:
+            self._halvings += 1
+            self.u = ref[0] + 0.5 * (self.u - ref[0])
+            return self._result(t_start, z_db=z, cost=j_now, state="halving", step_halved=True,
+                                message=f"J rose from {ref[2]:.6g} to {j_now:.6g} (> {self.limits.max_cost_increase} x): "
+                                        f"step halved (halving {self._halvings} of {self.limits.max_halvings})")
+        msgs = []
+        if ref is not None and j_now > self.limits.max_cost_increase * ref[2]:
+            msgs.append(f"J rose to {j_now:.6g} after {self._halvings} halvings: accepted")
+        dj_rel = np.nan if ref is None else abs(j_now - ref[2]) / max(abs(ref[2]), 1e-300)
+        self._ref, self._halvings = (self.u.copy(), z, j_now), 0
+        t_matrix = np.asarray(self.model.gradient(self.u), dtype=float)
+        if t_matrix.shape != (self.n_z, self.n_u) or not np.all(np.isfinite(t_matrix)):
+            return self._result(t_start, z_db=z, cost=j_now, state="fault",
+                                message=f"gradient model returned shape {t_matrix.shape} or non-finite values; "
+                                        "last command stays in force")
+        u_law = update(self.u, z, t_matrix, self.wz, self.wu)
+        try:
+            u_new, lim_msg = self._limit(self._feasible_start(self.u), u_law)
+        except SafetyError as exc:
+            return self._result(t_start, z_db=z, cost=j_now, state="fault", message=f"{exc}; last command stays in force")
+        if lim_msg:
+            msgs.append(lim_msg)
+        du = float(np.linalg.norm(u_new - self.u))
+        converged = du < self.du_tol_rad and dj_rel < self.dj_tol_rel
+        self.u = u_new
+        return self._result(t_start, z_db=z, cost=j_now, converged=bool(converged),
+                            state="converged" if converged else "controlling", message="; ".join(msgs) or "ok",
+                            limited=bool(lim_msg), du_norm_rad=du, cost_change_rel=float(dj_rel), gradient=t_matrix)
+
+    @property
+    def torque_nm(self):
+        return self._torque
