@@ -5,7 +5,7 @@ import pytest
 from bvi_atr_controller.harmonics import WindowSpec, fit_window_harmonics, window_coordinate
 from bvi_atr_controller.inverse import InverseError, TorsionInverse, forward_response, torque_harmonics
 
-from torsion_synthetic import PHI, Coefficients, floquet_response
+from tests.controller.torsion_synthetic import PHI, Coefficients, floquet_response
 
 U = np.deg2rad([-0.229, 0.001, 0.024, 0.035, 0.144, -0.048, 0.042, -0.002])  # paper Table 2
 SPEC = WindowSpec()
