@@ -1,0 +1,216 @@
+"""Farassat Formulation 1A (paper Eq. 4-5; Brentner & Farassat, AIAA J 36(8) 1998), source-time dominant."""
+import warnings
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from .retarded_time import retarded_delay
+from .source import SourceError, SourceKinematics
+
+BVISPL_LAST_HARMONIC = 40
+DEFAULT_UPSAMPLE = 4  # source-time samples per azimuth step (see max_resolved_harmonic)
+SAMPLES_PER_PERIOD = 4  # samples per period a harmonic needs on both grids to count as resolved
+
+
+@dataclass
+class PressureSignals:
+    """Acoustic pressure over one revolution at each observer (observers fixed to the hub)."""
+
+    t_s: np.ndarray  # (N_s,) reception time; t = 0 when blade 1 is at azimuth_rad[0]
+    thickness_pa: np.ndarray  # (N_m, N_s)
+    loading_pa: np.ndarray  # (N_m, N_s)
+    sample_rate_hz: float
+    max_resolved_harmonic: int = 0  # highest BPF harmonic resolved by source and observer sampling
+    source_bandwidth_harmonic: float = 0.0  # N_psi / (2 N_b): BPF content present in the input data
+    n_tau: int = 0  # source-time samples per revolution used
+
+    @property
+    def total_pa(self) -> np.ndarray:
+        return self.thickness_pa + self.loading_pa
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
+    """F1A integrands x 4 pi of one source sample (Eq. 4-5, all terms incl. n-dot, M-dot);
+    returns (reception time, thickness, loading). d: SourceKinematics.data."""
+    dx = ox - d[p, 0, j]
+    dy = oy - d[p, 1, j]
+    dz = oz - d[p, 2, j]
+    s = retarded_delay(dx, dy, dz, vx, vy, vz, c0)
+    r = c0 * s
+    ir = 1.0 / r
+    rx = (dx - vx * s) * ir
+    ry = (dy - vy * s) * ir
+    rz = (dz - vz * s) * ir
+    mx, my, mz = d[p, 3, j], d[p, 4, j], d[p, 5, j]
+    mr = mx * rx + my * ry + mz * rz
+    m2 = mx * mx + my * my + mz * mz
+    mdr = d[p, 6, j] * rx + d[p, 7, j] * ry + d[p, 8, j] * rz
+    inv = 1.0 / (1.0 - mr)
+    kin = r * mdr + c0 * (mr - m2)  # r Mdot_r + c (M_r - M^2)
+    ic = 1.0 / c0
+    thick = (d[p, 10, j] + d[p, 9, j] * kin * inv * ir) * ir * inv * inv
+    lx, ly, lz = d[p, 11, j], d[p, 12, j], d[p, 13, j]
+    lr = lx * rx + ly * ry + lz * rz
+    lm = lx * mx + ly * my + lz * mz
+    ldr = d[p, 14, j] * rx + d[p, 15, j] * ry + d[p, 16, j] * rz
+    loading = (ldr * ic + (lr - lm) * ir + lr * kin * inv * ir * ic) * ir * inv * inv
+    return tau + s, thick, loading
+
+
+@njit(parallel=True, cache=True, fastmath=True)
+def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, dt_obs, n_s, n_chunks):
+    """Sum over source points of F1A contributions, each interpolated (cubic Lagrange in reception
+    time) onto the uniform observer grid t_obs0 + i dt_obs; periodic: wrap source and observer time."""
+    n_p, n_j = d.shape[0], d.shape[2]
+    n_m = obs0.shape[0]
+    out_t = np.zeros((n_m, n_chunks, n_s))
+    out_l = np.zeros((n_m, n_chunks, n_s))
+    per_chunk = (n_p + n_chunks - 1) // n_chunks
+    vx, vy, vz = vmed[0], vmed[1], vmed[2]
+    for item in prange(n_m * n_chunks):
+        m = item // n_chunks
+        ch = item % n_chunks
+        tr = np.empty(n_j)
+        ft = np.empty(n_j)
+        fl = np.empty(n_j)
+        acc_t = out_t[m, ch]
+        acc_l = out_l[m, ch]
+        for p in range(ch * per_chunk, min(n_p, (ch + 1) * per_chunk)):
+            for j in range(n_j):
+                tau = tau0 + j * dtau
+                tr[j], ft[j], fl[j] = _emit(d, p, j, tau, obs0[m, 0] + w[0] * tau, obs0[m, 1] + w[1] * tau,
+                                            obs0[m, 2] + w[2] * tau, vx, vy, vz, c0)
+            if periodic:
+                k_first = int(np.ceil((tr[0] - t_obs0) / dt_obs))
+                j_lo, j_hi = 0, n_j
+            else:
+                k_first = 0
+                j_lo, j_hi = 1, n_j - 2
+            for j in range(j_lo, j_hi):
+                # nodes j-1, j, j+1, j+2 with periodic unwrapping of the reception time
+                ja, jc, jd = j - 1, j + 1, j + 2
+                sa = sc = sd = 0.0
+                if ja < 0:
+                    ja += n_j
+                    sa = -period
+                if jc >= n_j:
+                    jc -= n_j
+                    sc = period
+                if jd >= n_j:
+                    jd -= n_j
+                    sd = period
+                ta, tb, tc, td = tr[ja] + sa, tr[j], tr[jc] + sc, tr[jd] + sd
+                k0 = k_first if (periodic and j == 0) else int(np.ceil((tb - t_obs0) / dt_obs))
+                k1 = k_first + n_s if (periodic and j == n_j - 1) else int(np.ceil((tc - t_obs0) / dt_obs))
+                if not periodic:
+                    k0 = max(k0, 0)
+                    k1 = min(k1, n_s)
+                if k1 <= k0:
+                    continue
+                # cubic Lagrange on non-uniform nodes: node values pre-divided by their denominators
+                ga = ft[ja] / ((ta - tb) * (ta - tc) * (ta - td))
+                gb = ft[j] / ((tb - ta) * (tb - tc) * (tb - td))
+                gc = ft[jc] / ((tc - ta) * (tc - tb) * (tc - td))
+                gd = ft[jd] / ((td - ta) * (td - tb) * (td - tc))
+                ha = fl[ja] / ((ta - tb) * (ta - tc) * (ta - td))
+                hb = fl[j] / ((tb - ta) * (tb - tc) * (tb - td))
+                hc = fl[jc] / ((tc - ta) * (tc - tb) * (tc - td))
+                hd = fl[jd] / ((td - ta) * (td - tb) * (td - tc))
+                for k in range(k0, k1):
+                    tt = t_obs0 + k * dt_obs
+                    ea, eb, ec, ed = tt - ta, tt - tb, tt - tc, tt - td
+                    wa = eb * ec * ed
+                    wb = ea * ec * ed
+                    wc = ea * eb * ed
+                    wd = ea * eb * ec
+                    i = k % n_s
+                    if i < 0:
+                        i += n_s
+                    acc_t[i] += wa * ga + wb * gb + wc * gc + wd * gd
+                    acc_l[i] += wa * ha + wb * hb + wc * hc + wd * hd
+    res_t = np.zeros((n_m, n_s))
+    res_l = np.zeros((n_m, n_s))
+    for m in prange(n_m):
+        for ch in range(n_chunks):
+            for i in range(n_s):
+                res_t[m, i] += out_t[m, ch, i]
+                res_l[m, i] += out_l[m, ch, i]
+    scale = 1.0 / (4.0 * np.pi)
+    return res_t * scale, res_l * scale
+
+
+def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_sound_m_s, t_obs_s,
+            periodic=True, period_s=None, observer_velocity_m_s=(0.0, 0.0, 0.0)):
+    """F1A thickness and loading of the source samples at observers x(t) = x0 + W t (hub axes).
+
+    medium_velocity_m_s: the air relative to the hub (U); observer_velocity_m_s: W (observer at rest
+    in the air: W = U). periodic: kin spans one period of period_s and t_obs_s one period too;
+    else the emission samples must cover the retarded times of all t_obs_s (uncovered samples get 0).
+    Returns (thickness_pa, loading_pa), each (N_m, N_s).
+    """
+    obs = np.ascontiguousarray(np.atleast_2d(np.asarray(observers_m, dtype=float)))
+    if obs.ndim != 2 or obs.shape[1] != 3 or not np.all(np.isfinite(obs)):
+        raise SourceError(f"observers_m: expected finite (N_m, 3) positions, got shape {obs.shape}")
+    t_obs = np.asarray(t_obs_s, dtype=float)
+    n_s = t_obs.size
+    dt = (t_obs[-1] - t_obs[0]) / (n_s - 1) if n_s > 1 else 1.0
+    if n_s < 4 or not np.allclose(np.diff(t_obs), dt, rtol=1e-9, atol=0.0):
+        raise SourceError("t_obs_s: need >= 4 uniformly spaced reception times")
+    w = np.asarray(observer_velocity_m_s, dtype=float)
+    vmed = np.asarray(medium_velocity_m_s, dtype=float) - w  # medium relative to the observer
+    c0 = float(speed_of_sound_m_s)
+    if np.linalg.norm(vmed) >= c0:
+        raise SourceError("medium velocity relative to the observer must be subsonic")
+    if np.max(np.einsum("pkj,pkj->pj", kin.data[:, 3:6], kin.data[:, 3:6])) >= 1.0:
+        raise SourceError("source Mach number >= 1: F1A here is for subsonic sources only")
+    if periodic:
+        if period_s is None or not np.isclose(n_s * dt, period_s, rtol=1e-9):
+            raise SourceError("periodic: t_obs_s must be N_s uniform samples of one period_s")
+    n_chunks = max(1, min(kin.data.shape[0], -(-2 * numba.get_num_threads() // obs.shape[0])))
+    return _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic), float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
+                           float(dt), int(n_s), int(n_chunks))
+
+
+def max_resolved_harmonic(n_tau, n_samples, n_blades):
+    """Highest BPF harmonic with >= SAMPLES_PER_PERIOD samples per period on both time grids."""
+    return int(min(n_tau, n_samples) // (SAMPLES_PER_PERIOD * n_blades))
+
+
+def blade_sum(signal_pa, n_blades):
+    """All blades from blade 1's signal: blade k is blade 1 advanced by k T / N_b, so
+    p(t) = sum_k p_1(t + k T / N_b) for observers fixed to the hub (exact, time-invariant problem)."""
+    n_s = signal_pa.shape[-1]
+    shift = n_s // n_blades
+    return sum(np.roll(signal_pa, -k * shift, axis=-1) for k in range(n_blades))
+
+
+def compute_pressure(source, observers_m, n_samples=None, upsample=None) -> PressureSignals:
+    """F1A thickness and loading over one revolution at observers fixed to the hub (hub axes, m).
+
+    Source time: upsample x N_psi samples per revolution (periodic Fourier interpolation of the
+    source data, default 4x); n_samples reception samples per revolution (default = n_tau).
+    Warns when fewer than 40 BPF harmonics are resolved (BVISPL needs 6-40).
+    """
+    upsample = DEFAULT_UPSAMPLE if upsample is None else int(upsample)
+    if upsample < 1:
+        raise SourceError(f"upsample={upsample}: must be >= 1")
+    n_tau = upsample * source.n_azimuth
+    n_s = n_tau if n_samples is None else int(n_samples)
+    if n_s < 4 or n_s % source.n_blades:
+        raise SourceError(f"n_samples={n_s}: must be >= 4 and a multiple of n_blades={source.n_blades}")
+    period = source.period_s
+    t_obs = np.arange(n_s) * (period / n_s)
+    kin = source.kinematics(n_tau)
+    thick, load = radiate(kin, observers_m, source.freestream_velocity_m_s, source.speed_of_sound_m_s,
+                          t_obs, periodic=True, period_s=period)
+    n_b = source.n_blades
+    h_max = max_resolved_harmonic(n_tau, n_s, n_b)
+    if h_max < BVISPL_LAST_HARMONIC:
+        warnings.warn(f"acoustics resolves BPF harmonics up to {h_max} only (< {BVISPL_LAST_HARMONIC} "
+                      f"needed for BVISPL): n_tau={n_tau}, n_samples={n_s}; raise upsample/n_samples",
+                      RuntimeWarning, stacklevel=2)
+    return PressureSignals(t_obs, blade_sum(thick, n_b), blade_sum(load, n_b), n_s / period, h_max,
+                           source.n_azimuth / (2.0 * n_b), n_tau)
