@@ -17,11 +17,12 @@ def _d_ds(f, s):
     return out
 
 
-def surface_gradient(centroid, normal, phi):
+def surface_gradient(centroid, normal, phi, periodic0=False):
     """Tangential gradient (..., n0, n1, 3) of phi (..., n0, n1) on a structured panel grid.
 
     Derivatives along both grid lines by arc length (second order, one-sided at the ends; the
-    chordwise ends are the trailing edge, across which phi jumps), then g solving
+    chordwise ends are the trailing edge, across which phi jumps; periodic0 wraps grid axis 0),
+    then g solving
     g . dX/ds0 = dphi/ds0, g . dX/ds1 = dphi/ds1, g . n = 0.
     """
     nd = centroid.ndim
@@ -29,10 +30,17 @@ def surface_gradient(centroid, normal, phi):
     for ax in (nd - 3, nd - 2):
         x = np.moveaxis(centroid, ax, 0)
         f = np.moveaxis(phi, ax, 0)
+        wrap = periodic0 and ax == nd - 3
+        if wrap:
+            x = np.concatenate([x[-1:], x, x[:1]])
+            f = np.concatenate([f[-1:], f, f[:1]])
         s = np.concatenate([np.zeros((1,) + x.shape[1:-1]),
                             np.cumsum(np.linalg.norm(np.diff(x, axis=0), axis=-1), axis=0)])
-        tang.append(np.moveaxis(_d_ds(x, s), 0, ax))
-        dphi.append(np.moveaxis(_d_ds(f, s), 0, ax))
+        dx, df = _d_ds(x, s), _d_ds(f, s)
+        if wrap:
+            dx, df = dx[1:-1], df[1:-1]
+        tang.append(np.moveaxis(dx, 0, ax))
+        dphi.append(np.moveaxis(df, 0, ax))
     m = np.stack([tang[0], tang[1], normal], axis=-2)
     rhs = np.stack([dphi[0], dphi[1], np.zeros_like(dphi[0])], axis=-1)
     return np.linalg.solve(m, rhs[..., None])[..., 0]
