@@ -1,0 +1,110 @@
+"""Controller configuration: config/controller.yaml -> validated ControllerConfig (SI inside)."""
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .database import DatabaseDesign
+from .harmonics import HarmonicsError, WindowSpec
+from .safety import SafetyError, SafetyLimits
+
+DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config" / "controller.yaml"
+
+
+class ConfigError(ValueError):
+    """A controller config value is missing, of the wrong type or out of range."""
+
+
+@dataclass
+class ControllerConfig:
+    window: WindowSpec
+    z_harmonics: tuple  # (first, last) BPF harmonic of z
+    wz: np.ndarray  # scalar or diagonal
+    wu: np.ndarray
+    du_tol_rad: float
+    dj_tol_rel: float
+    max_steps: int
+    limits: SafetyLimits
+    degree: int
+    design: DatabaseDesign
+    database_path: Path
+    include_baseline_residual: bool
+    model: str
+    source: str
+
+    @property
+    def n_outputs(self) -> int:
+        return self.z_harmonics[1] - self.z_harmonics[0] + 1
+
+
+def _get(d, dotted, path, kind=float, lo=None, hi=None):
+    node = d
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise ConfigError(f"{path}: missing key {dotted}")
+        node = node[part]
+    try:
+        if kind is list:
+            val = [float(v) for v in (node if isinstance(node, (list, tuple)) else [node])]
+            arr = np.asarray(val)
+        else:
+            val = kind(node)
+            arr = np.asarray([val]) if kind in (float, int) else None
+    except (TypeError, ValueError):
+        raise ConfigError(f"{path}: {dotted}={node!r} is not a {kind.__name__}") from None
+    if arr is not None and ((lo is not None and np.any(arr < lo)) or (hi is not None and np.any(arr > hi))):
+        raise ConfigError(f"{path}: {dotted}={node!r} out of range [{lo}, {hi}]")
+    return val
+
+
+def load_config(path=None, overrides: dict = None) -> ControllerConfig:
+    """Read and validate the controller YAML; `overrides` are dotted keys, e.g. {"weights.wu_per_rad2": 0}."""
+    path = Path(path) if path else DEFAULT_CONFIG
+    try:
+        d = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"controller config {path} not found") from None
+    for key, val in (overrides or {}).items():
+        node = d
+        *head, last = key.split(".")
+        for part in head:
+            node = node.setdefault(part, {})
+        node[last] = val
+    g = lambda *a, **k: _get(d, *a, path=path, **k)  # noqa: E731
+    try:
+        window = WindowSpec(g("window.start_deg", lo=0, hi=360), g("window.end_deg", lo=0, hi=360),
+                            tuple(int(k) for k in g("window.harmonics", kind=list, lo=1, hi=50)),
+                            g("window.n_coordinates", kind=int, lo=1, hi=6))
+    except HarmonicsError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    zh = g("outputs.bpf_harmonics", kind=list, lo=1, hi=200)
+    if len(zh) != 2 or zh[1] < zh[0]:
+        raise ConfigError(f"{path}: outputs.bpf_harmonics={zh}: need [first, last] with last >= first")
+    try:
+        limits = SafetyLimits(np.deg2rad(g("safety.max_twist_deg", lo=0)), g("safety.max_torque_nm", lo=0),
+                              g("safety.max_cost_increase", lo=1), g("safety.max_halvings", kind=int, lo=0, hi=30))
+    except SafetyError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    design = DatabaseDesign(window.n_controls, tuple(np.deg2rad(g("identification.amplitudes_deg", kind=list, lo=1e-6, hi=5))),
+                            g("identification.n_combined", kind=int, lo=0, hi=1000),
+                            np.deg2rad(g("identification.combined_amplitude_deg", lo=1e-6, hi=5)),
+                            g("identification.combined_seed", kind=int), tuple(window.names()))
+    model = g("plant.model", kind=str)
+    if model not in ("full", "torsion_only"):
+        raise ConfigError(f"{path}: plant.model={model!r}: allowed 'full', 'torsion_only'")
+    return ControllerConfig(
+        window, (int(zh[0]), int(zh[1])), np.asarray(g("weights.wz_per_db2", kind=list, lo=0)),
+        np.asarray(g("weights.wu_per_rad2", kind=list, lo=0)), g("convergence.du_tol_rad", lo=1e-15),
+        g("convergence.dj_tol_rel", lo=1e-15), g("convergence.max_steps", kind=int, lo=1, hi=10000), limits,
+        g("identification.degree", kind=int, lo=1, hi=6), design, Path(g("identification.database", kind=str)),
+        bool(g("inverse.include_baseline_residual", kind=bool)), model, str(path))
+
+
+def make_controller(cfg: ControllerConfig, gradient_model, inverse=None, u0=None):
+    """A Controller with the configured weights, tolerances and limits."""
+    from .multicyclic import Controller
+    wz = cfg.wz[0] if cfg.wz.size == 1 else cfg.wz
+    wu = cfg.wu[0] if cfg.wu.size == 1 else cfg.wu
+    return Controller(gradient_model, wz, wu, n_outputs=cfg.n_outputs, u0=u0, window=cfg.window, limits=cfg.limits,
+                      du_tol_rad=cfg.du_tol_rad, dj_tol_rel=cfg.dj_tol_rel, inverse=inverse)

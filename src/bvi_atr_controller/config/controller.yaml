@@ -1,0 +1,31 @@
+# Multicyclic ATR controller defaults (paper Sec. 3-4.1). Angles in deg where the key says so, else SI.
+window:                       # Hann window on the retreating side; u = cos/sin of these window harmonics
+  start_deg: 260.0
+  end_deg: 320.0
+  harmonics: [4, 5]           # 24/rev and 30/rev for a 60 deg window
+  n_coordinates: 2            # first two torsional Lagrangian coordinates
+outputs:
+  bpf_harmonics: [6, 17]      # z = SPL (dB) of BPF harmonics 6..17 at the controller microphone (12 values)
+weights:                      # J = z'Wz z + u'Wu u; scalar or a list of diagonal values
+  wz_per_db2: 1.0
+  wu_per_rad2: 1.0e8          # about 3.0e4 per deg^2: keeps u near the paper's 0.1-0.3 deg with |T| ~ 1e3 dB/rad; tune after identification
+convergence:
+  du_tol_rad: 1.0e-5          # |u_n - u_(n-1)| (2-norm), about 5.7e-4 deg
+  dj_tol_rel: 1.0e-3          # |J_n - J_(n-1)| / J_(n-1)
+  max_steps: 30
+safety:
+  max_twist_deg: 1.0          # peak |increment| of each commanded coordinate in the window
+  max_torque_nm: 100.0        # peak |torque| of each actuator over the revolution
+  max_cost_increase: 1.5      # a measured J above this factor x the previous one halves the step
+  max_halvings: 4
+identification:
+  degree: 2                   # least-squares polynomial degree of each z_i in each u_j
+  amplitudes_deg: [0.1, 0.2]  # each input alone at +- these amplitudes
+  n_combined: 4               # combined cases (all inputs, fixed random signs) to check superposition
+  combined_amplitude_deg: 0.1
+  combined_seed: 6
+  database: databases/atr_identification   # path stem (.npz + .json), relative to the working directory
+inverse:
+  include_baseline_residual: true   # torques realise baseline + increment (the residual of the baseline in Eq. 2 is commanded too)
+plant:
+  model: torsion_only         # rotor model of the open-loop database and the synthetic closed loop

@@ -1,0 +1,55 @@
+"""Config validation and the standalone driver on the synthetic plant."""
+import json
+
+import numpy as np
+import pytest
+
+from bvi_atr_controller.config import ConfigError, load_config, make_controller
+from bvi_atr_controller.driver import closed_loop, ensure_database, main
+from bvi_atr_controller.identification import identify
+from bvi_atr_controller.synthetic import QuadraticPlant
+
+
+def test_defaults_are_the_paper_choices():
+    cfg = load_config()
+    assert (cfg.window.start_deg, cfg.window.end_deg, cfg.window.harmonics) == (260.0, 320.0, (4, 5))
+    assert cfg.n_outputs == 12 and cfg.degree == 2 and cfg.window.n_controls == 8
+    assert len(cfg.design.cases()) == 1 + 8 * 2 * 2 + 4
+
+
+@pytest.mark.parametrize("key,value,needle", [
+    ("safety.max_twist_deg", -1.0, "safety.max_twist_deg=-1.0 out of range"),
+    ("identification.degree", 9, "identification.degree=9 out of range"),
+    ("plant.model", "rigid", "plant.model='rigid'"),
+    ("outputs.bpf_harmonics", [17, 6], "need [first, last]"),
+    ("window.end_deg", 260.0, "width must be in (0, 360)"),
+])
+def test_bad_config_values_named(key, value, needle):
+    with pytest.raises(ConfigError, match=None) as exc:
+        load_config(overrides={key: value})
+    assert needle in str(exc.value) and "controller.yaml" in str(exc.value)
+
+
+def test_database_reused_and_loop_converges(tmp_path):
+    cfg = load_config()
+    plant = QuadraticPlant(12, 8, seed=3)
+    db = ensure_database(cfg, plant, plant.key, tmp_path / "db")
+    calls = []
+    again = ensure_database(cfg, lambda u: calls.append(u) or plant(u), plant.key, tmp_path / "db")
+    assert not calls and np.array_equal(again.z_db, db.z_db)
+    ctrl = make_controller(cfg, identify(again, cfg.degree))
+    hist = closed_loop(ctrl, plant, cfg.max_steps)
+    assert hist[-1].converged and hist[-1].cost < hist[0].cost
+    # the converged point is stationary for the true J (the fixed point of Eq. 6 with the exact local T)
+    u = hist[-1].u_rad
+    grad = 2 * plant.gradient(u).T @ plant(u) + 2 * cfg.wu[0] * u
+    assert np.linalg.norm(grad) < 1e-2 * np.linalg.norm(2 * plant.gradient(u).T @ plant(u))
+
+
+def test_driver_main_writes_results(tmp_path, capsys):
+    assert main(["--plant", "synthetic", "--out", str(tmp_path / "run")]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["converged"] and summary["cost_final"] < summary["cost_first"]
+    data = np.load(tmp_path / "run" / "controller_history.npz")
+    assert data["torque_nm"].shape == (2, 180) and data["u_rad"].shape[1] == 8
+    assert "case 37 of 37" in capsys.readouterr().out
