@@ -16,3 +16,80 @@ class InflowModel(abc.ABC):
     @abc.abstractmethod
     def induced_velocity_m_s(self) -> np.ndarray:
         """(N_psi, N_r, 3) induced velocity at each section, hub axes."""
+
+
+def _momentum_induced_velocity(thrust_n, case):
+    """Glauert momentum theory: v = T / (2 rho A sqrt(V_x^2 + (v - V_z)^2)), V_z the free-stream
+    component up through the disk (shaft axes). Returns the mean induced velocity (down positive)."""
+    from scipy.optimize import brentq
+
+    vinf = case.freestream_velocity_m_s
+    vx, vz = float(np.hypot(vinf[0], vinf[1])), float(vinf[2])
+    t = abs(float(thrust_n))
+    if t == 0.0:
+        return 0.0
+    k = 2.0 * case.density_kg_m3 * case.disk_area_m2
+
+    def g(v):
+        return k * v * np.sqrt(vx * vx + (v - vz) ** 2) - t
+
+    hi = np.sqrt(t / k) + abs(vz) + 1.0
+    while g(hi) < 0:
+        hi *= 2.0
+    return float(np.sign(thrust_n) * brentq(g, 0.0, hi, xtol=1e-13, rtol=1e-14))
+
+
+class UniformInflow(InflowModel):
+    """Uniform momentum-theory inflow along -z (shaft axis), from the current rotor thrust."""
+
+    def __init__(self, case, thrust_n=None):
+        from .geometry import aero_stations, azimuth_grid
+
+        self.case = case
+        self.psi_rad = azimuth_grid(case)
+        self.r_m = aero_stations(case)[0]
+        self.mean_induced_m_s = _momentum_induced_velocity(
+            case.thrust_target_n if thrust_n is None else thrust_n, case)
+
+    def _distribution(self):
+        return np.ones((self.psi_rad.size, self.r_m.size))
+
+    def update(self, kinematics: BladeKinematics) -> float:
+        old = self.induced_velocity_m_s()
+        self.psi_rad, self.r_m = np.asarray(kinematics.psi_rad), np.asarray(kinematics.r_m)
+        self.mean_induced_m_s = _momentum_induced_velocity(kinematics.thrust_n, self.case)
+        new = self.induced_velocity_m_s()
+        scale = max(np.abs(new).max(), 1e-12)
+        return float(np.abs(new - old).max() / scale) if old.shape == new.shape else 1.0
+
+    def induced_velocity_m_s(self) -> np.ndarray:
+        field = np.zeros((self.psi_rad.size, self.r_m.size, 3))
+        field[..., 2] = -self.mean_induced_m_s * self._distribution()
+        return field
+
+
+class DreesInflow(UniformInflow):
+    """Linear inflow (Drees 1949): v = v0 (1 + k_x (r/R) cos psi + k_y (r/R) sin psi), with
+    k_x = 4/3 (1 - cos chi - 1.8 mu^2) / sin chi, k_y = -2 mu, wake skew tan chi = mu / lambda."""
+
+    def coefficients(self):
+        c = self.case
+        vinf = c.freestream_velocity_m_s
+        mu = np.hypot(vinf[0], vinf[1]) / c.tip_speed_m_s
+        lam = (self.mean_induced_m_s - vinf[2]) / c.tip_speed_m_s  # net inflow through the disk, down positive
+        chi = np.arctan2(mu, lam) if (mu > 0 or lam != 0) else 0.0
+        kx = 0.0 if abs(np.sin(chi)) < 1e-12 else 4.0 / 3.0 * (1 - np.cos(chi) - 1.8 * mu * mu) / np.sin(chi)
+        return float(kx), float(-2.0 * mu)
+
+    def _distribution(self):
+        kx, ky = self.coefficients()
+        x = self.r_m[None, :] / self.case.radius_m
+        return 1.0 + x * (kx * np.cos(self.psi_rad)[:, None] + ky * np.sin(self.psi_rad)[:, None])
+
+
+def make_inflow(name: str, case) -> InflowModel:
+    """'uniform' or 'drees' (the free-wake BEM lives in bem/)."""
+    models = {"uniform": UniformInflow, "drees": DreesInflow}
+    if name not in models:
+        raise ValueError(f"inflow = {name!r}: allowed {sorted(models)}")
+    return models[name](case)

@@ -1,0 +1,142 @@
+"""Aeroelastic blade residual (Eq. 1 / Eq. 2): structure + Greenberg sectional loads + inflow + ATR.
+
+R(q, qd, qdd, psi) = dU/dq - Q_inertia + C_s qd - Q_aero - m(psi), local in time, evaluated in
+batches of azimuth steps. The sectional downwash comes from blade motion, free stream and the
+inflow model's induced velocity (hub axes), all resolved in the deformed section frame.
+"""
+import numpy as np
+
+from .airfoil import Airfoil
+from .geometry import aero_stations, azimuth_grid, hub_rotation
+from .periodic import spectral_derivative_matrix
+from .sectional_aero import section_loads
+from .structure import BladeStructure
+
+
+def _dot(a, b):
+    return np.einsum("...k,...k->...", a, b)
+
+
+class AeroelasticBlade:
+    def __init__(self, case, model="full"):
+        self.case = case
+        self.model = model
+        self.st = BladeStructure(case, model)
+        self.n = self.st.dofs.n
+        self.psi = azimuth_grid(case)
+        self.n_t = self.psi.size
+        self.omega = case.omega_rad_s
+        self.d_psi = spectral_derivative_matrix(self.n_t)
+        self.d1 = self.omega * self.d_psi
+        self.d2 = self.d1 @ self.d1
+        self.r_a, self.dr_a = aero_stations(case)
+        self.shapes_a = self.st.shapes_at(self.r_a - self.st.e)
+        self.twist_a = self.st.twist_rad(self.r_a)
+        self.airfoil = Airfoil.from_case(case)
+        self.rot = hub_rotation(self.psi)  # (N, 3, 3) rotating -> hub
+        self.shape_at_actuators = self.st.torsion_shape_at_radius(case.actuator_radius_m)  # (n_t, 2)
+        self.set_inflow(np.zeros((self.n_t, self.r_a.size, 3)))
+
+    def set_inflow(self, induced_hub_m_s):
+        """Fix the induced velocity field (N_psi, N_r, 3, hub axes) and its time derivative."""
+        v = np.asarray(induced_hub_m_s, dtype=float)
+        if v.shape != (self.n_t, self.r_a.size, 3):
+            raise ValueError(f"induced velocity has shape {v.shape}: expected {(self.n_t, self.r_a.size, 3)}")
+        self.induced_hub = v.copy()
+        air = self.case.freestream_velocity_m_s[None, None, :] + v
+        vdot = np.einsum("ij,jrk->irk", self.d1, v)
+        rt = np.swapaxes(self.rot, -1, -2)  # hub -> rotating
+        self.air_rot = np.einsum("ikl,irl->irk", rt, air)
+        self.air_dot_rot = np.einsum("ikl,irl->irk", rt, vdot)
+
+    def pitch(self, controls, it, points):
+        """Rigid pitch theta(psi, r) = theta_0 + twist(r) + theta_1c cos psi + theta_1s sin psi and its rates."""
+        th0, th1c, th1s = controls
+        psi = self.psi[it][:, None]
+        om = self.omega
+        c, s = np.cos(psi), np.sin(psi)
+        tw = self.st.twist_q if points == "q" else self.twist_a
+        theta = th0 + th1c * c + th1s * s + tw[None, :]
+        theta_d = om * (-th1c * s + th1s * c) + 0.0 * tw[None, :]
+        theta_dd = -om * om * (th1c * c + th1s * s) + 0.0 * tw[None, :]
+        return theta, theta_d, theta_dd
+
+    def evaluate(self, q, qd, qdd, controls, gen_moment=None, it=None, full=False):
+        """Residual (B, n) for rows q[b] at azimuth steps it[b] (default: the whole grid)."""
+        if it is None:
+            it = np.arange(self.n_t)
+        st = self.st
+        om = self.omega
+        res, inertial = st.forces(q, qd, qdd, *self.pitch(controls, it, "q"))
+        struct_norm = np.linalg.norm(res)
+        cb, sb = np.cos(st.beta_p), np.sin(st.beta_p)
+        f = st.displacements(q, qd, qdd, self.shapes_a)
+        w, wd, wdd = f["w"]
+        v, vd, vdd = f["v"]
+        w1, v1 = f["w1"][0], f["v1"][0]
+        phi, phid, phidd = f["phi"]
+        th, thd, thdd = self.pitch(controls, it, "a")
+        th = th + phi
+        thd = thd + phid
+        thdd = thdd + phidd
+        rad = st.e + self.r_a[None, :] - st.e  # radius of the undeformed station (foreshortening neglected here)
+        pos = np.stack([rad * cb - w * sb, v, rad * sb + w * cb], -1)
+        vel = np.stack([-wd * sb, vd, wd * cb], -1)
+        acc = np.stack([-wdd * sb, vdd, wdd * cb], -1)
+        v_sec = vel + om * np.stack([-pos[..., 1], pos[..., 0], np.zeros_like(w)], -1)
+        a_sec = acc + np.stack([-2 * om * vel[..., 1] - om * om * pos[..., 0],
+                                2 * om * vel[..., 0] - om * om * pos[..., 1], np.zeros_like(w)], -1)
+        e_r = np.array([cb, 0.0, sb])
+        e_l = np.array([0.0, 1.0, 0.0])
+        e_f = np.array([-sb, 0.0, cb])
+        tan = e_r + v1[..., None] * e_l + w1[..., None] * e_f
+        tan /= np.linalg.norm(tan, axis=-1, keepdims=True)
+        le = np.cos(th)[..., None] * e_l + np.sin(th)[..., None] * e_f
+        le = le - _dot(le, tan)[..., None] * tan
+        le /= np.linalg.norm(le, axis=-1, keepdims=True)
+        nrm = np.cross(tan, le)
+        v_rel = self.air_rot[it] - v_sec
+        u_t = -_dot(v_rel, le)
+        v_n = _dot(v_rel, nrm)
+        z_cross_n = np.stack([-nrm[..., 1], nrm[..., 0], np.zeros_like(w)], -1)
+        vn_dot = _dot(self.air_dot_rot[it] - a_sec, nrm) + om * _dot(v_rel, z_cross_n) + thd * u_t
+        c = self.case
+        loads = section_loads(u_t, v_n, vn_dot, thd, thdd, chord_m=c.chord_m, ea_chord=c.elastic_axis_chord,
+                              airfoil=self.airfoil, density_kg_m3=c.density_kg_m3,
+                              speed_of_sound_m_s=c.speed_of_sound_m_s)
+        force = loads.normal_n_m[..., None] * nrm + loads.chordwise_n_m[..., None] * le
+        ds = self.dr_a
+        d = st.dofs
+        q_aero = np.empty_like(res)
+        q_aero[..., d.flap] = (ds * _dot(force, e_f)) @ self.shapes_a["wf"][0].T
+        q_aero[..., d.lag] = (ds * force[..., 1]) @ self.shapes_a["wl"][0].T
+        q_aero[..., d.torsion] = (ds * loads.moment_ea_nm_m) @ self.shapes_a["phi"][0].T
+        res = res - q_aero
+        scale = struct_norm + np.linalg.norm(q_aero)
+        if gen_moment is not None:
+            res = res - gen_moment[it]
+            scale += np.linalg.norm(gen_moment)
+        if not full:
+            return res, scale
+        out = dict(res=res, loads=loads, pos=pos, vel_rot=v_sec, le=le, nrm=nrm, tan=tan, force=force,
+                   pitch=th, w=w, v=v, phi=phi, inertial=inertial, it=it)
+        return res, scale, out
+
+    def residual(self, q, qd, qdd, controls, gen_moment=None):
+        return self.evaluate(q, qd, qdd, controls, gen_moment)
+
+    def blocks(self, q, qd, qdd, r0, controls, gen_moment=None):
+        """Per-step Jacobians dR/dq, dR/dqd, dR/dqdd (N, n, n) by forward differences (R is local in time)."""
+        n_t, n = q.shape
+        steps = (1e-7, 1e-7 * self.omega, 1e-7 * self.omega ** 2)
+        base = (q, qd, qdd)
+        it = np.tile(np.arange(n_t), n)
+        out = []
+        for which in range(3):
+            args = [np.tile(a, (n, 1)) for a in base]
+            pert = args[which].reshape(n, n_t, n)
+            pert[np.arange(n), :, np.arange(n)] += steps[which]
+            r, _ = self.evaluate(*args, controls, gen_moment, it=it)
+            jac = (r.reshape(n, n_t, n) - r0[None]) / steps[which]  # [j, i, a] = dR_ia / dx_ij
+            out.append(np.transpose(jac, (1, 2, 0)))
+        return tuple(out)

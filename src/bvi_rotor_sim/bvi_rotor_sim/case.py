@@ -1,0 +1,278 @@
+"""Rotor case definition: YAML file -> validated RotorCase (SI inside)."""
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
+DEFAULT_CASE = CONFIG_DIR / "hart2_default.yaml"
+COARSE_CASE = CONFIG_DIR / "hart2_coarse.yaml"
+MAX_TIP_MACH = 0.9
+
+
+class CaseError(ValueError):
+    """A case file value is missing, of the wrong type or out of its allowed range."""
+
+
+INF = float("inf")
+# (yaml path, field, kind, lower, upper); bounds inclusive; kind: float, int, bool, str, floatlist2, floatlist3
+_SPEC = [
+    ("case_name", "name", "str", None, None),
+    ("rotor.radius_m", "radius_m", "float", 0.1, 20.0),
+    ("rotor.n_blades", "n_blades", "int", 1, 12),
+    ("rotor.chord_m", "chord_m", "float", 1e-3, 2.0),
+    ("rotor.twist_deg", "twist_deg", "float", -30.0, 30.0),
+    ("rotor.twist_reference_r_over_r", "twist_reference", "float", 0.0, 1.0),
+    ("rotor.root_cutout_m", "root_cutout_m", "float", 0.0, INF),
+    ("rotor.clamp_radius_m", "clamp_radius_m", "float", 0.0, INF),
+    ("rotor.precone_deg", "precone_deg", "float", -10.0, 10.0),
+    ("rotor.omega_rad_s", "omega_rad_s", "float", 1e-3, INF),
+    ("flight.advance_ratio", "advance_ratio", "float", 0.0, 0.5),
+    ("flight.descent_angle_deg", "descent_angle_deg", "float", -90.0, 90.0),
+    ("flight.shaft_tilt_deg", "shaft_tilt_deg", "float", -30.0, 30.0),
+    ("air.density_kg_m3", "density_kg_m3", "float", 1e-3, 10.0),
+    ("air.speed_of_sound_m_s", "speed_of_sound_m_s", "float", 100.0, 1000.0),
+    ("trim.enabled", "trim_enabled", "bool", None, None),
+    ("trim.thrust_n", "thrust_target_n", "float", 0.0, INF),
+    ("trim.initial_controls_deg", "initial_controls_deg", "floatlist3", -30.0, 30.0),
+    ("trim.max_iterations", "trim_max_iterations", "int", 1, 200),
+    ("trim.thrust_tolerance_n", "trim_thrust_tolerance_n", "float", 1e-9, INF),
+    ("trim.moment_tolerance_nm", "trim_moment_tolerance_nm", "float", 1e-9, INF),
+    ("airfoil.name", "airfoil_name", "str", None, None),
+    ("airfoil.lift_slope_per_rad", "lift_slope_per_rad", "float", 1.0, 8.0),
+    ("airfoil.zero_lift_angle_deg", "zero_lift_angle_deg", "float", -10.0, 10.0),
+    ("airfoil.cm0", "cm0", "float", -0.2, 0.2),
+    ("airfoil.cd0", "cd0", "float", 0.0, 0.2),
+    ("section.mass_kg_m", "mass_kg_m", "float", 1e-6, INF),
+    ("section.torsional_inertia_kg_m", "torsional_inertia_kg_m", "float", 1e-12, INF),
+    ("section.flap_stiffness_n_m2", "flap_stiffness_n_m2", "float", 1e-6, INF),
+    ("section.lag_stiffness_n_m2", "lag_stiffness_n_m2", "float", 1e-6, INF),
+    ("section.torsion_stiffness_n_m2", "torsion_stiffness_n_m2", "float", 1e-6, INF),
+    ("section.elastic_axis_chord", "elastic_axis_chord", "float", 0.0, 1.0),
+    ("section.cg_offset_chord", "cg_offset_chord", "float", -0.5, 0.5),
+    ("section.structural_damping_ratio", "structural_damping_ratio", "float", 0.0, 0.5),
+    ("structure.n_flap_modes", "n_flap_modes", "int", 1, 8),
+    ("structure.n_lag_modes", "n_lag_modes", "int", 1, 8),
+    ("structure.n_torsion_modes", "n_torsion_modes", "int", 1, 8),
+    ("structure.n_quadrature", "n_quadrature", "int", 8, 200),
+    ("discretisation.n_azimuth", "n_azimuth", "int", 8, 1440),
+    ("discretisation.n_radial", "n_radial", "int", 4, 400),
+    ("actuators.radius_m", "actuator_radius_m", "floatlist2", 0.0, INF),
+    ("solver.periodic_tolerance", "periodic_tolerance", "float", 1e-14, 1e-6),
+    ("solver.max_newton_iterations", "max_newton_iterations", "int", 1, 500),
+    ("solver.inflow_tolerance", "inflow_tolerance", "float", 1e-12, 1e-1),
+    ("solver.max_inflow_iterations", "max_inflow_iterations", "int", 1, 500),
+    ("bem.n_chordwise_per_surface", "bem_n_chordwise", "int", 2, 200),
+    ("bem.n_spanwise", "bem_n_spanwise", "int", 2, 400),
+    ("bem.n_wake_spirals", "bem_n_wake_spirals", "float", 0.1, 20.0),
+    ("bem.vortex_core_radius_m", "bem_vortex_core_radius_m", "float", 1e-6, INF),
+]
+
+
+@dataclass(frozen=True)
+class RotorCase:
+    name: str
+    radius_m: float
+    n_blades: int
+    chord_m: float
+    twist_deg: float
+    twist_reference: float
+    root_cutout_m: float
+    clamp_radius_m: float
+    precone_deg: float
+    omega_rad_s: float
+    advance_ratio: float
+    descent_angle_deg: float
+    shaft_tilt_deg: float
+    density_kg_m3: float
+    speed_of_sound_m_s: float
+    trim_enabled: bool
+    thrust_target_n: float
+    initial_controls_deg: tuple
+    trim_max_iterations: int
+    trim_thrust_tolerance_n: float
+    trim_moment_tolerance_nm: float
+    airfoil_name: str
+    lift_slope_per_rad: float
+    zero_lift_angle_deg: float
+    cm0: float
+    cd0: float
+    mass_kg_m: float
+    torsional_inertia_kg_m: float
+    flap_stiffness_n_m2: float
+    lag_stiffness_n_m2: float
+    torsion_stiffness_n_m2: float
+    elastic_axis_chord: float
+    cg_offset_chord: float
+    structural_damping_ratio: float
+    n_flap_modes: int
+    n_lag_modes: int
+    n_torsion_modes: int
+    n_quadrature: int
+    n_azimuth: int
+    n_radial: int
+    actuator_radius_m: tuple
+    periodic_tolerance: float
+    max_newton_iterations: int
+    inflow_tolerance: float
+    max_inflow_iterations: int
+    bem_n_chordwise: int
+    bem_n_spanwise: int
+    bem_n_wake_spirals: float
+    bem_vortex_core_radius_m: float
+    source: str = "<memory>"
+
+    def replace(self, **changes) -> "RotorCase":
+        """A copy with some fields changed, validated again."""
+        new = dataclasses.replace(self, **changes)
+        _check_consistency(new, new.source)
+        return new
+
+    @property
+    def precone_rad(self) -> float:
+        return np.deg2rad(self.precone_deg)
+
+    @property
+    def shaft_tilt_rad(self) -> float:
+        return np.deg2rad(self.shaft_tilt_deg)
+
+    @property
+    def tip_speed_m_s(self) -> float:
+        return self.omega_rad_s * self.radius_m
+
+    @property
+    def tip_mach(self) -> float:
+        """Hover tip Mach number."""
+        return self.tip_speed_m_s / self.speed_of_sound_m_s
+
+    @property
+    def advancing_tip_mach(self) -> float:
+        return self.tip_mach * (1.0 + self.advance_ratio)
+
+    @property
+    def flight_speed_m_s(self) -> float:
+        # mu = V cos(alpha_s) / (Omega R): the advance ratio is the in-plane component (shaft axes).
+        return self.advance_ratio * self.tip_speed_m_s / np.cos(self.shaft_tilt_rad)
+
+    @property
+    def freestream_velocity_m_s(self) -> np.ndarray:
+        """Velocity of the air relative to the hub, hub axes (x aft, z up along the shaft).
+
+        Choice: as in the HART II tunnel test the 6 deg descent is represented by the shaft
+        tilt relative to the flight path, so the free stream is tilted by alpha_s only
+        (backward tilt -> air enters the disk from below)."""
+        a = self.shaft_tilt_rad
+        return self.flight_speed_m_s * np.array([np.cos(a), 0.0, np.sin(a)])
+
+    @property
+    def disk_area_m2(self) -> float:
+        return np.pi * self.radius_m ** 2
+
+    @property
+    def solidity(self) -> float:
+        return self.n_blades * self.chord_m / (np.pi * self.radius_m)
+
+    @property
+    def initial_controls_rad(self) -> np.ndarray:
+        return np.deg2rad(np.asarray(self.initial_controls_deg, dtype=float))
+
+
+def _get(data, path, source):
+    node = data
+    for part in path.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise CaseError(f"{source}: missing key '{path}'")
+        node = node[part]
+    return node
+
+
+def _check_value(value, path, kind, lo, hi, source):
+    def bad(why):
+        return CaseError(f"{source}: key '{path}' = {value!r}: {why}")
+
+    if kind == "str":
+        if not isinstance(value, str) or not value:
+            raise bad("expected a non-empty string")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise bad("expected true or false")
+        return value
+    if kind.startswith("floatlist"):
+        n = int(kind[-1])
+        if not isinstance(value, (list, tuple)) or len(value) != n:
+            raise bad(f"expected a list of {n} numbers")
+        return tuple(_check_value(v, path, "float", lo, hi, source) for v in value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise bad(f"expected a number in [{lo}, {hi}]")
+    if kind == "int":
+        if int(value) != value:
+            raise bad("expected an integer")
+        value = int(value)
+    else:
+        value = float(value)
+    if not np.isfinite(value) or value < lo or value > hi:
+        raise bad(f"out of the allowed range [{lo}, {hi}]")
+    return value
+
+
+def _check_consistency(case, source):
+    def bad(key, value, why):
+        raise CaseError(f"{source}: key '{key}' = {value!r}: {why}")
+
+    if case.advancing_tip_mach > MAX_TIP_MACH:
+        bad("rotor.omega_rad_s", case.omega_rad_s,
+            f"advancing tip Mach {case.advancing_tip_mach:.3f} exceeds {MAX_TIP_MACH} "
+            "(quasi-steady compressible theory invalid); allowed omega_rad_s <= "
+            f"{MAX_TIP_MACH * case.speed_of_sound_m_s / (case.radius_m * (1 + case.advance_ratio)):.2f}")
+    if not case.clamp_radius_m < case.root_cutout_m < case.radius_m:
+        bad("rotor.root_cutout_m", case.root_cutout_m,
+            f"must lie in (clamp_radius_m = {case.clamp_radius_m}, radius_m = {case.radius_m})")
+    for k, r in enumerate(case.actuator_radius_m):
+        if not case.root_cutout_m <= r <= case.radius_m:
+            bad(f"actuators.radius_m[{k}]", r,
+                f"must lie in [root_cutout_m = {case.root_cutout_m}, radius_m = {case.radius_m}]")
+    if case.n_azimuth % case.n_blades:
+        bad("discretisation.n_azimuth", case.n_azimuth,
+            f"must be a multiple of n_blades = {case.n_blades}")
+    if case.n_azimuth % 2:
+        bad("discretisation.n_azimuth", case.n_azimuth, "must be even")
+    if case.torsional_inertia_kg_m <= case.mass_kg_m * (case.cg_offset_chord * case.chord_m) ** 2:
+        bad("section.torsional_inertia_kg_m", case.torsional_inertia_kg_m,
+            "must exceed mass_kg_m * (cg offset)^2 (positive inertia about the centre of gravity)")
+
+
+def case_from_dict(data: dict, source: str = "<dict>") -> RotorCase:
+    if not isinstance(data, dict):
+        raise CaseError(f"{source}: expected a mapping at the top level")
+    known = {p for p, *_ in _SPEC}
+    _reject_unknown(data, "", known, source)
+    values = {}
+    for path, field, kind, lo, hi in _SPEC:
+        values[field] = _check_value(_get(data, path, source), path, kind, lo, hi, source)
+    case = RotorCase(**values, source=str(source))
+    _check_consistency(case, source)
+    return case
+
+
+def _reject_unknown(node, prefix, known, source):
+    for key, value in node.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            _reject_unknown(value, path + ".", known, source)
+        elif path not in known:
+            raise CaseError(f"{source}: unknown key '{path}' (allowed: {sorted(known)})")
+
+
+def load_case(path=None) -> RotorCase:
+    """Load and validate a case file (default: config/hart2_default.yaml)."""
+    path = Path(path) if path is not None else DEFAULT_CASE
+    if not path.is_file():
+        raise CaseError(f"{path}: case file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise CaseError(f"{path}: not valid YAML: {exc}") from exc
+    return case_from_dict(data, str(path))

@@ -1,0 +1,64 @@
+# Coarse variant of hart2_default.yaml for tests and the quick demo: 72 steps, fewer panels and modes.
+# SI units; angles in degrees where the key says _deg.
+case_name: hart2_coarse
+rotor:
+  radius_m: 2.0
+  n_blades: 4
+  chord_m: 0.121
+  twist_deg: -8.0                 # linear over R
+  twist_reference_r_over_r: 0.75  # choice: twist zero at 0.75 R, so collective = pitch at 0.75 R (HART II convention)
+  root_cutout_m: 0.44             # 0.22 R: aerodynamic loads outboard of this
+  clamp_radius_m: 0.15            # choice: hingeless blade clamped (cantilever) at this radius
+  precone_deg: 2.5
+  # The paper prints 190.12 rad/s: a typo (tip Mach 1.1, flap frequency below 1/rev).
+  # 109.12 rad/s = 1042 rpm, tip speed 218 m/s, tip Mach 0.64.
+  omega_rad_s: 109.12
+flight:
+  advance_ratio: 0.15             # V cos(alpha_s) / (Omega R); V about 32.9 m/s
+  descent_angle_deg: 6.0          # represented by the shaft tilt (tunnel convention), informational
+  shaft_tilt_deg: 5.4             # positive = tilted back
+air:
+  density_kg_m3: 1.2055
+  speed_of_sound_m_s: 341.7
+trim:
+  enabled: true
+  thrust_n: 3300.0
+  initial_controls_deg: [5.0, 0.0, 0.0]   # collective, lateral cyclic (cos), longitudinal cyclic (sin)
+  max_iterations: 25
+  thrust_tolerance_n: 0.5         # stricter than the required 0.5 % of thrust (16.5 N)
+  moment_tolerance_nm: 0.1        # stricter than the required 1 N m
+airfoil:
+  name: NACA 23012
+  lift_slope_per_rad: 6.283185307179586   # thin-airfoil 2 pi (Prandtl-Glauert applied on top)
+  zero_lift_angle_deg: -1.2       # NACA 23012 (Abbott & von Doenhoff)
+  cm0: -0.010                     # quarter-chord moment at zero lift, NACA 23012
+  cd0: 0.008                      # profile drag (in-plane loads, rotor torque)
+section:                          # uniform along the flexible span; tuned to Table 1 (tools in structure.py)
+  mass_kg_m: 1.30
+  torsional_inertia_kg_m: 1.2e-3  # polar mass moment of inertia per length about the elastic axis
+  flap_stiffness_n_m2: 2342.16
+  lag_stiffness_n_m2: 4854.51
+  torsion_stiffness_n_m2: 502.47
+  elastic_axis_chord: 0.25        # elastic axis at the quarter chord (fraction of chord from the LE)
+  cg_offset_chord: 0.0            # centre of gravity ahead of the elastic axis (fraction of chord)
+  structural_damping_ratio: 0.01  # modal viscous damping of the in-vacuo modes
+structure:
+  n_flap_modes: 3
+  n_lag_modes: 2
+  n_torsion_modes: 3
+  n_quadrature: 24
+discretisation:
+  n_azimuth: 72
+  n_radial: 20
+actuators:
+  radius_m: [1.5, 1.8]            # 0.75 R and 0.90 R
+solver:
+  periodic_tolerance: 1.0e-9      # relative harmonic-balance residual (required < 1e-6)
+  max_newton_iterations: 30
+  inflow_tolerance: 1.0e-6        # relative change of the induced field between coupled iterations
+  max_inflow_iterations: 30
+bem:
+  n_chordwise_per_surface: 8      # upper and lower surface each
+  n_spanwise: 10
+  n_wake_spirals: 2
+  vortex_core_radius_m: 0.0121    # choice: 10 % chord Rankine core
