@@ -1,0 +1,58 @@
+"""plant.py composition with stand-ins for the rotor solve and the acoustics (the real ones: test_rotor_consistency)."""
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+
+from bvi_atr_controller.harmonics import WindowSpec, fit_window_harmonics
+from bvi_atr_controller.inverse import forward_response
+from bvi_atr_controller.plant import RotorPlant, evaluate_control
+from bvi_atr_controller.synthetic import synthetic_torsion_operator
+
+
+@dataclass(frozen=True)
+class FakeCase:
+    name: str = "fake"
+    omega_rad_s: float = 109.12
+
+
+def make_plant(case=FakeCase(), calls=None):
+    op = synthetic_torsion_operator(n_psi=90)
+    op.forcing[:, 0] = 1e-3 * (1 + np.cos(op.psi_rad))
+    op.baseline_modal = forward_response(op, np.zeros((2, 90)))
+    mix = np.random.default_rng(0).standard_normal((12, 8)) * 1e3
+
+    def solve(case, model, torque_nm=None, initial=None):
+        if calls is not None:
+            calls.append(torque_nm)
+        t = np.zeros((2, 90)) if torque_nm is None else torque_nm
+        return SimpleNamespace(torsion_modal=forward_response(op, t), surface=None)
+
+    def outputs(sol):  # z linear in the realised window harmonics of the torsion response
+        u_real = fit_window_harmonics(op.psi_rad, sol.torsion_modal[:, :2] - op.baseline_modal[:, :2], WindowSpec())
+        return 100.0 + mix @ u_real, 110.0, 115.0
+
+    return RotorPlant(case, "torsion_only", mic_position_m=[0.8, -0.5, -1.2], solve=solve,
+                      operator_fn=lambda c, s: op, outputs_fn=outputs), mix
+
+
+def test_plant_realises_u_through_inverse_and_solver():
+    calls = []
+    plant, mix = make_plant(calls=calls)
+    u = np.deg2rad([0.1, -0.05, 0.02, 0.0, 0.08, 0.01, -0.03, 0.04])
+    out = plant.evaluate(u)
+    assert np.allclose(out.z_db, 100.0 + mix @ u, atol=1e-9)
+    assert out.torque_nm.shape == (2, 90) and np.abs(out.torque_nm).max() > 0
+    z0 = plant(np.zeros(8))
+    assert np.allclose(z0, 100.0, atol=1e-9)
+    n = len(calls)
+    plant(np.zeros(8))  # baseline output cached
+    assert len(calls) == n
+
+
+def test_plant_key_covers_case_and_options():
+    p1, _ = make_plant()
+    p2, _ = make_plant(FakeCase(omega_rad_s=110.0))
+    assert p1.key != p2.key and p1.key == make_plant()[0].key
+    z = evaluate_control(FakeCase(), "torsion_only", np.zeros(8), baseline=p1)
+    assert z.shape == (12,)
