@@ -14,9 +14,9 @@ HART2_FREESTREAM_M_S = 32.9 * np.array([np.cos(np.radians(5.4)), 0.0, np.sin(np.
 
 
 def blade_panels(n_chordwise, n_spanwise, radius_m, chord_m, root_cutout_m, thickness_ratio):
-    """Blade-frame panels (span x, chord y LE->TE, z up) with chordwise index fastest:
-    panel index = i_span * n_chordwise + i_chord, i_chord from lower TE around the LE to upper TE.
-    Returns quad vertex grids (n_spanwise+1, n_chordwise+1, 3) and chord fraction of panel centres."""
+    """Blade-frame vertex grid (n_chordwise+1, n_spanwise+1, 3): span x, chord y (aft of the quarter
+    chord), z up; chordwise lower TE -> LE -> upper TE, spanwise root -> tip. Panel index
+    i_chord * n_spanwise + i_span, the layout of bvi_rotor_sim.bem (mesh.py, panels.grid_quads)."""
     n_half = n_chordwise // 2
     if n_chordwise != 2 * n_half or n_half < 2:
         raise ValueError(f"n_chordwise={n_chordwise}: must be even and >= 4 (upper + lower)")
@@ -27,15 +27,15 @@ def blade_panels(n_chordwise, n_spanwise, radius_m, chord_m, root_cutout_m, thic
     xs = np.concatenate([xi[::-1], xi[1:]])  # lower TE -> LE -> upper TE
     zs = np.concatenate([-half[::-1], half[1:]])
     r = np.linspace(root_cutout_m, radius_m, n_spanwise + 1)
-    verts = np.empty((n_spanwise + 1, n_chordwise + 1, 3))
-    verts[..., 0] = r[:, None]
-    verts[..., 1] = (xs[None, :] - 0.25) * chord_m  # y: chordwise from the quarter chord, aft positive
-    verts[..., 2] = zs[None, :] * chord_m
+    verts = np.empty((n_chordwise + 1, n_spanwise + 1, 3))
+    verts[..., 0] = r[None, :]
+    verts[..., 1] = (xs[:, None] - 0.25) * chord_m  # y: chordwise from the quarter chord, aft positive
+    verts[..., 2] = zs[:, None] * chord_m
     return verts
 
 
 def _quad_panels(verts):
-    """Centroid, area-weighted normal of quads from a vertex grid (..., n_s+1, n_c+1, 3)."""
+    """Centroid, area-weighted normal of quads from a vertex grid (..., n_c+1, n_s+1, 3)."""
     a = verts[..., :-1, :-1, :]
     b = verts[..., 1:, :-1, :]
     c = verts[..., 1:, 1:, :]
@@ -81,13 +81,13 @@ def synthetic_source(n_azimuth=180, n_chordwise=30, n_spanwise=18, lift=True, bv
     centroid = centroid.reshape(n_azimuth, n_p, 3)
     normal = normal.reshape(n_azimuth, n_p, 3)
     area_p = area.reshape(n_azimuth, n_p).mean(axis=0)
-    upper = np.tile(np.arange(n_chordwise) >= n_chordwise // 2, n_spanwise)
+    upper = np.repeat(np.arange(n_chordwise) >= n_chordwise // 2, n_spanwise)
     if np.mean(normal[0, upper, 2]) < 0:
         normal = -normal
     pressure = np.zeros((n_azimuth, n_p))
     if lift:
         rc = np.linalg.norm(centroid[0, :, :2], axis=1)
-        i_chord = np.tile(np.arange(n_chordwise), n_spanwise)
+        i_chord = np.repeat(np.arange(n_chordwise), n_spanwise)
         n_half = n_chordwise // 2
         k = np.where(upper, i_chord - n_half, n_half - 1 - i_chord)  # 0 at LE .. n_half-1 at TE
         xi = 0.5 * (1 - np.cos(np.pi * (k + 0.5) / n_half))
