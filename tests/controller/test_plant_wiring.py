@@ -32,7 +32,7 @@ def make_plant(case=FakeCase(), calls=None):
         u_real = fit_window_harmonics(op.psi_rad, sol.torsion_modal[:, :2] - op.baseline_modal[:, :2], WindowSpec())
         return 100.0 + mix @ u_real, 110.0, 115.0
 
-    return RotorPlant(case, "torsion_only", mic_position_m=[0.8, -0.5, -1.2], solve=solve,
+    return RotorPlant(case, "torsion_only", mic_position_m=[0.8, -0.5, -1.2], solve=solve, inflow_fn=None,
                       operator_fn=lambda c, s: op, outputs_fn=outputs), mix
 
 

@@ -42,6 +42,16 @@ def _default_solver():
     return solve_rotor
 
 
+def _default_inflow(case):
+    """The free-wake BEM (it also gives the surface pressure FW-H needs)."""
+    try:
+        from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
+    except ImportError as exc:
+        raise PlantError("bvi_rotor_sim.bem.free_wake.FreeWakeInflow is not available: no surface pressure "
+                         "for the acoustics") from exc
+    return FreeWakeInflow(case)
+
+
 def _default_operator():
     from bvi_rotor_sim.torsion_only import torsion_operator
     return torsion_operator
@@ -82,7 +92,7 @@ class RotorPlant:
 
     def __init__(self, case, model: str = "torsion_only", window: WindowSpec = WindowSpec(), mic_position_m=None,
                  z_harmonics=(6, 17), include_baseline_residual: bool = True, upsample=None,
-                 solve=None, operator_fn=None, outputs_fn=None):
+                 solve=None, operator_fn=None, outputs_fn=None, inflow_fn=_default_inflow):
         if model not in ("full", "torsion_only"):
             raise PlantError(f"model={model!r}: allowed 'full', 'torsion_only'")
         if mic_position_m is None:
@@ -93,6 +103,7 @@ class RotorPlant:
         self.z_harmonics, self.upsample = tuple(z_harmonics), upsample
         self.include_baseline_residual = include_baseline_residual
         self._solve = solve or _default_solver()
+        self._inflow_fn = inflow_fn  # a fresh inflow per solve: results independent of the order of cases
         self._operator_fn = operator_fn or _default_operator()
         self._outputs = outputs_fn or (lambda sol: acoustic_outputs(case, sol, self.mic_position_m, self.z_harmonics,
                                                                     upsample))
@@ -109,11 +120,14 @@ class RotorPlant:
     def baseline(self) -> Baseline:
         """Uncontrolled solution, its torsion operator (Eq. 2 linearised about it) and the inverse."""
         if self._baseline is None:
-            sol = self._solve(self.case, model=self.model)
+            sol = self._solve(self.case, model=self.model, **self._inflow())
             op = self._operator_fn(self.case, sol)
             inv = TorsionInverse(op, self.window, self.include_baseline_residual)
             self._baseline = Baseline(sol, op, inv)
         return self._baseline
+
+    def _inflow(self):
+        return {} if self._inflow_fn is None else {"inflow": self._inflow_fn(self.case)}
 
     @property
     def inverse(self) -> TorsionInverse:
@@ -126,7 +140,7 @@ class RotorPlant:
             return base.output
         torque = base.inverse.torque_nm(u)
         if np.any(torque):
-            sol = self._solve(self.case, model=self.model, torque_nm=torque, initial=base.solution)
+            sol = self._solve(self.case, model=self.model, torque_nm=torque, initial=base.solution, **self._inflow())
         else:
             sol = base.solution
         z, bvispl, oaspl = self._outputs(sol)

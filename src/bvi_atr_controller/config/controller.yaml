@@ -15,7 +15,7 @@ convergence:
   max_steps: 30
 safety:
   max_twist_deg: 1.0          # peak |increment| of each commanded coordinate in the window
-  max_torque_nm: 100.0        # peak |torque| of each actuator over the revolution
+  max_torque_nm: 300.0        # peak |torque| per actuator; no published value: the paper's Table 2 u needs about 120 N m (hart2 cases)
   max_cost_increase: 1.5      # a measured J above this factor x the previous one halves the step
   max_halvings: 4
 identification:

@@ -1,0 +1,213 @@
+"""Distributed identification database (issue 6 item 5): farm the design cases out to every
+EvaluateControl worker on the ROS domain, retry a case whose worker vanished, assemble the same
+Database as the serial run_database (Database.assemble orders results by case key).
+
+    python -m bvi_atr_controller.farm_client --out STEM [--config F] [--case F] [--plant rotor|synthetic]
+        [--min-workers N] [--serial]        (--serial: evaluate in this process, no ROS)
+"""
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
+
+from .database import Database, DatabaseError, Progress, case_key
+
+
+class FarmError(RuntimeError):
+    """No worker, a worker refused a case, or a case failed on every worker."""
+
+
+def discover_workers(node) -> list:
+    """Service names of the EvaluateControl workers visible on the domain."""
+    return sorted(name for name, types in node.get_service_names_and_types()
+                  if name.startswith(WORKER_SERVICE_PREFIX + "/") and EVALUATE_SERVICE_TYPE in types)
+
+
+class Farm:
+    """Keeps one case in flight per worker; a worker that disappears from the graph, or does not
+    answer within case_timeout_s, is dropped and its case goes back to the queue."""
+
+    def __init__(self, node, spin, plant_key: str, model: str, min_workers: int = 1,
+                 wait_workers_s: float = 60.0, case_timeout_s: float = 1800.0, max_attempts: int = 3,
+                 stop=None, log=print):
+        self.node, self.spin, self.plant_key, self.model = node, spin, plant_key, model
+        self.min_workers, self.wait_workers_s = int(min_workers), float(wait_workers_s)
+        self.case_timeout_s, self.max_attempts = float(case_timeout_s), int(max_attempts)
+        self.stop, self.log = stop, log
+        self.srv = message_class(EVALUATE_SERVICE_TYPE)
+        self.clients = {}  # service name -> client
+        self.dead = set()
+        self.results_by_worker = {}
+
+    def _refresh(self):
+        for name in discover_workers(self.node):
+            if name not in self.clients and name not in self.dead:
+                self.clients[name] = self.node.create_client(self.srv, name)
+                self.log(f"farm: worker {name} joined")
+
+    def _stopped(self) -> bool:
+        return self.stop is not None and self.stop.is_set()
+
+    def wait_for_workers(self):
+        end = time.monotonic() + self.wait_workers_s
+        while True:
+            self._refresh()
+            ready = [n for n, c in self.clients.items() if c.service_is_ready()]
+            if len(ready) >= self.min_workers:
+                return ready
+            if time.monotonic() > end or self._stopped():
+                raise FarmError(f"{len(ready)} EvaluateControl worker(s) ready after {self.wait_workers_s:.0f} s, "
+                                f"need {self.min_workers} (services {WORKER_SERVICE_PREFIX}/<name>)")
+            self.spin(0.1)
+
+    def run(self, cases, progress=None, existing=None, meta=None) -> Database:
+        cases = list(cases)
+        have = {}
+        if existing is not None and (existing.plant_key, existing.model) == (self.plant_key, self.model):
+            have = dict(zip(existing.keys, existing.z_db))
+        todo = [(i, c) for i, c in enumerate(cases) if case_key(self.plant_key, self.model, c.u_rad) not in have]
+        results = {k: have[k] for k in (case_key(self.plant_key, self.model, c.u_rad) for c in cases) if k in have}
+        attempts = {i: 0 for i, _ in todo}
+        queue = list(todo)
+        busy = {}  # worker -> (index, case, future, t_start)
+        t0, n_done, t_cases = time.perf_counter(), len(results), []
+        self.wait_for_workers()
+        last_refresh = 0.0
+        while queue or busy:
+            if self._stopped():
+                raise FarmError("stopped before the database was complete")
+            now = time.monotonic()
+            if now - last_refresh > 0.5:
+                self._refresh()
+                alive = set(discover_workers(self.node))
+                for worker in list(busy):
+                    i, c, future, ts = busy[worker]
+                    gone = worker not in alive
+                    late = time.perf_counter() - ts > self.case_timeout_s
+                    if (gone or late) and not future.done():
+                        self.log(f"farm: worker {worker} {'vanished' if gone else 'timed out'} during case {i} "
+                                 f"({c.label}); retrying it elsewhere")
+                        del busy[worker]
+                        self._drop(worker)
+                        queue.insert(0, (i, c))
+                for worker in list(self.clients):
+                    if worker not in alive and worker not in busy:
+                        self._drop(worker)
+                last_refresh = now
+            for worker, client in list(self.clients.items()):
+                if not queue:
+                    break
+                if worker in busy or not client.service_is_ready():
+                    continue
+                i, c = queue.pop(0)
+                attempts[i] += 1
+                if attempts[i] > self.max_attempts:
+                    raise FarmError(f"case {i} ({c.label}) lost its worker {self.max_attempts} times")
+                request = self.srv.Request(case_key=self.plant_key, case_index=i, model=self.model,
+                                           u_rad=np.asarray(c.u_rad, dtype=float))
+                busy[worker] = (i, c, client.call_async(request), time.perf_counter())
+            if not busy and queue and not self.clients:
+                self.log("farm: no worker left; waiting for one")
+                self.wait_for_workers()
+            self.spin(0.02)
+            for worker in list(busy):
+                i, c, future, ts = busy[worker]
+                if not future.done():
+                    continue
+                del busy[worker]
+                response = future.result()
+                if response is None or not response.success:
+                    why = "no response" if response is None else response.message
+                    raise FarmError(f"worker {worker} failed case {i} ({c.label}): {why}")
+                z = np.asarray(response.z_db, dtype=float)
+                if not np.all(np.isfinite(z)) or z.size == 0:
+                    raise FarmError(f"worker {worker} returned z {z.tolist()} for case {i} ({c.label})")
+                results[case_key(self.plant_key, self.model, c.u_rad)] = z
+                self.results_by_worker[worker] = self.results_by_worker.get(worker, 0) + 1
+                n_done += 1
+                t_cases.append(time.perf_counter() - ts)
+                if progress is not None:
+                    n_par = max(1, len(self.clients))
+                    left = len(queue) + len(busy)
+                    progress(Progress(n_done, len(cases), f"{c.label} on {worker.rsplit('/', 1)[-1]}",
+                                      t_cases[-1], time.perf_counter() - t0,
+                                      left * float(np.median(t_cases)) / n_par))
+        sizes = {np.asarray(z).size for z in results.values()}
+        if len(sizes) > 1:
+            raise DatabaseError(f"cases returned z of different lengths {sorted(sizes)}")
+        return Database.assemble(cases, results, self.plant_key, self.model, meta)
+
+    def _drop(self, worker):
+        client = self.clients.pop(worker, None)
+        self.dead.add(worker)
+        if client is not None:
+            self.node.destroy_client(client)
+
+
+def main(argv=None) -> int:
+    """Generate (or load) a database: through the workers, or --serial in this process."""
+    from bvi_cli.processes import ros_init, shutdown, stop_event
+
+    from .config import load_config
+    from .driver import build_plant
+    from .database import run_database
+    argv = list(sys.argv if argv is None else argv)
+    serial = "--serial" in argv
+    if not serial:
+        argv = ros_init(argv)
+    ap = argparse.ArgumentParser(prog="bvi_atr_controller.farm_client", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", help="controller YAML (default: the package's config/controller.yaml)")
+    ap.add_argument("--case", help="rotor case YAML")
+    ap.add_argument("--plant", choices=("rotor", "synthetic"), default="rotor")
+    ap.add_argument("--out", required=True, help="database path stem (.npz + .json)")
+    ap.add_argument("--min-workers", type=int, default=1)
+    ap.add_argument("--wait-workers-s", type=float, default=120.0)
+    ap.add_argument("--serial", action="store_true")
+    a = ap.parse_args(argv[1:])
+    cfg = load_config(a.config)
+    cases = cfg.design.cases()
+    line = lambda p: print(p.line(), flush=True)
+    t0 = time.perf_counter()
+    if serial:
+        evaluate, key, _ = build_plant(a.plant, cfg, a.case)
+        db = run_database(evaluate, cases, line, plant_key=key, model=cfg.model,
+                          meta={"design": cfg.design.to_dict()})
+    else:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        key = plant_key(a.plant, cfg, a.case)
+        node = rclpy.create_node("bvi_farm_client")
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            farm = Farm(node, lambda s: executor.spin_once(timeout_sec=s), key, cfg.model, a.min_workers,
+                        a.wait_workers_s, stop=stop_event())
+            db = farm.run(cases, line, meta={"design": cfg.design.to_dict()})
+            print(f"farm: cases per worker {farm.results_by_worker}", flush=True)
+        except (FarmError, DatabaseError) as exc:
+            print(f"farm_client: {exc}", file=sys.stderr, flush=True)
+            return 1
+        finally:
+            executor.remove_node(node)
+            shutdown(node)
+    path = db.save(a.out)
+    print(f"database: {len(db)} cases, {time.perf_counter() - t0:.2f} s, saved {path}", flush=True)
+    return 0
+
+
+def plant_key(plant: str, cfg, case_file=None) -> str:
+    """The plant's cache key without building the plant (what the workers check requests against)."""
+    if plant == "synthetic":
+        from .synthetic import QuadraticPlant
+        return QuadraticPlant(cfg.n_outputs, cfg.window.n_controls).key
+    from .plant import RotorPlant
+    if hasattr(RotorPlant, "key_for"):
+        return RotorPlant.key_for(case_file, cfg)
+    return RotorPlant.from_case_file(case_file, cfg).key
+
+
+if __name__ == "__main__":
+    sys.exit(main())
