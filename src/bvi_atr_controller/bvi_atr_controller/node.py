@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_cli.convert import fill, message_class, stamp, stamp_s, topic_qos
-from bvi_cli.processes import parse_overrides, ROOT, ParameterError, declare, node_main
+from bvi_cli.processes import ROOT, ParameterError, declare, node_main, parse_overrides
 
 PARAMETERS = [
     ("config_file", "", "controller YAML; empty = the package's config/controller.yaml", None),

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
-from bvi_cli.processes import parse_overrides, ParameterError, declare, node_main
+from bvi_cli.processes import ParameterError, declare, node_main, parse_overrides
 
 PARAMETERS = [
     ("worker_name", "", "service suffix; empty = <host>_<pid>", None),
@@ -82,7 +82,7 @@ class WorkerNode:
         self.node.destroy_node()
 
     def run(self, stop):
-        from bvi_cli.processes import parse_overrides, spin_until
+        from bvi_cli.processes import spin_until
         spin_until(self.node, stop)
 
 

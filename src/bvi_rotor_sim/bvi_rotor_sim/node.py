@@ -1,0 +1,164 @@
+"""bvi_rotor_sim node: /rotor/info (latched); per revolution /rotor/blade_state, /rotor/surface_pressure
+and /clock (simulated time); /atr/torque_command applied from the next revolution on.
+
+    python -m bvi_rotor_sim.node --ros-args --params-file src/bvi_rotor_sim/config/rotor_sim.params.yaml
+A thin adapter over bvi_rotor_sim.case.load_case and bvi_rotor_sim.solver.solve_rotor.
+Choice: the solver returns the periodic (steady) response to a torque law, so the node solves once per
+new command (warm start from the previous solution) and publishes that periodic revolution at every
+revolution tick until the next command: the physics is identical and the loop is not paced by
+re-solving the same periodic state. Without a controller it keeps running on the last command.
+"""
+import sys
+import time
+
+import numpy as np
+
+from bvi_cli.convert import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
+from bvi_cli.processes import ParameterError, declare, node_main
+
+PARAMETERS = [
+    ("case_file", "", "rotor case YAML; empty = src/bvi_rotor_sim/config/hart2_default.yaml", None),
+    ("model", "torsion_only", "structural model", ("full", "torsion_only")),
+    ("revolution_period_s", 0.05, "wall-clock pause between revolution ticks (0 = as fast as possible)",
+     (0.0, 60.0)),
+    ("max_revolutions", 0, "stop after this many revolutions (0 = run until stopped)", (0, 10_000_000)),
+    ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
+]
+
+
+def rotor_info_fields(case, n_azimuth: int) -> dict:
+    """RotorInfo fields of a case (natural frequencies from the structural model when available)."""
+    names, freqs = [], []
+    try:
+        from bvi_rotor_sim.structure import natural_modes
+        seen = set()
+        for mode in natural_modes(case):
+            kind = mode.name.split()[0]
+            if mode.name not in seen and sum(n.startswith(kind) for n in names) < 3:
+                names.append(mode.name)
+                freqs.append(mode.frequency_hz)
+                seen.add(mode.name)
+    except Exception as exc:  # informational message only; the loop does not depend on it
+        print(f"bvi_rotor_sim: natural frequencies unavailable ({exc})", file=sys.stderr)
+    return dict(case_name=case.name, n_blades=case.n_blades, radius_m=case.radius_m, chord_m=case.chord_m,
+                root_cutout_m=case.root_cutout_m, omega_rad_s=case.omega_rad_s, precone_rad=case.precone_rad,
+                shaft_tilt_rad=case.shaft_tilt_rad, mode_name=names, natural_frequency_hz=freqs,
+                freestream_velocity_m_s=np.asarray(case.freestream_velocity_m_s),
+                speed_of_sound_m_s=case.speed_of_sound_m_s, density_kg_m3=case.density_kg_m3,
+                actuator_radius_m=np.asarray(case.actuator_radius_m, dtype=float), n_azimuth=n_azimuth)
+
+
+class RotorSimNode:
+    def __init__(self, args):
+        import rclpy
+        from bvi_rotor_sim.case import CaseError, load_case
+        self.node = rclpy.create_node("bvi_rotor_sim")
+        self.p = declare(self.node, PARAMETERS)
+        try:
+            self.case = load_case(self.p["case_file"] or None)
+        except CaseError as exc:
+            raise ParameterError(f"parameter 'case_file': {exc}") from None
+        self.model = self.p["model"]
+        T = lambda n: message_class(f"bvi_msgs/msg/{n}")
+        self.pub_info = self.node.create_publisher(T("RotorInfo"), "/rotor/info", topic_qos("/rotor/info"))
+        self.pub_state = self.node.create_publisher(T("BladeState"), "/rotor/blade_state",
+                                                    topic_qos("/rotor/blade_state"))
+        self.pub_surface = self.node.create_publisher(T("SurfacePressure"), "/rotor/surface_pressure",
+                                                      topic_qos("/rotor/surface_pressure"))
+        self.pub_clock = self.node.create_publisher(message_class(CLOCK_TOPIC[1]), CLOCK_TOPIC[0], qos("clock"))
+        self.node.create_subscription(T("AtrCommand"), "/atr/torque_command", self._on_command,
+                                      topic_qos("/atr/torque_command"))
+        self.pending = None  # newest command not yet applied
+        self.step = 0  # control step in force
+        self.torque_nm = None
+        self.solution = None
+        self.revolution = 0
+        self.period_s = 2 * np.pi / self.case.omega_rad_s
+        self.exit_code = 0
+
+    def _on_command(self, msg):
+        if self.pending is None or msg.control_step >= self.pending.control_step:
+            self.pending = msg
+
+    def _log(self, text):
+        self.node.get_logger().info(text)
+
+    def _solve(self, torque_nm):
+        from bvi_rotor_sim.solver import solve_rotor
+        t0 = time.perf_counter()
+        solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.solution)
+        wall = time.perf_counter() - t0
+        self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
+                  f"{solution.thrust_n:.1f} N, {wall:.2f} s")
+        return solution, wall
+
+    def _apply(self, msg) -> bool:
+        """Adopt a command; False (kept the previous one) if its shape is wrong."""
+        n_psi = self.case.n_azimuth
+        torque = np.asarray(msg.torque_nm, dtype=float)
+        if torque.size != 2 * n_psi or not np.all(np.isfinite(torque)):
+            self.node.get_logger().error(f"/atr/torque_command step {msg.control_step}: torque_nm has "
+                                         f"{torque.size} values (expected 2 x {n_psi}) or non-finite ones; "
+                                         "ignored, the previous command stays in force")
+            return False
+        self.torque_nm, self.step = torque.reshape(2, n_psi), int(msg.control_step)
+        return True
+
+    def _publish(self, solution, wall_s):
+        t_sim = self.revolution * self.period_s
+        T = lambda n: message_class(f"bvi_msgs/msg/{n}")
+        state = fill(T("BladeState")(), solution, revolution=self.revolution, control_step=self.step,
+                     model=self.model, n_azimuth=solution.azimuth_rad.size, n_radial=solution.radius_m.size,
+                     n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s)
+        self.pub_state.publish(stamp(state, t_sim))
+        surface = getattr(solution, "surface", None)
+        if surface is not None and self.p["publish_surface"]:
+            msg = fill(T("SurfacePressure")(), surface, revolution=self.revolution, control_step=self.step,
+                       n_azimuth=surface.n_azimuth)
+            self.pub_surface.publish(stamp(msg, t_sim))
+        clock = message_class(CLOCK_TOPIC[1])()
+        sec = int(t_sim)
+        clock.clock.sec, clock.clock.nanosec = sec, int((t_sim - sec) * 1e9)
+        self.pub_clock.publish(clock)
+
+    def run(self, stop):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor()
+        executor.add_node(self.node)
+        spin = lambda s: executor.spin_once(timeout_sec=s)
+        info = fill(message_class("bvi_msgs/msg/RotorInfo")(), **rotor_info_fields(self.case, self.case.n_azimuth))
+        self.pub_info.publish(stamp(info, 0.0))
+        self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline")
+        spin(0.0)
+        self.solution, wall = self._solve(None)
+        while not stop.is_set() and rclpy.ok():
+            spin(0.0)
+            if self.pending is not None and self.pending.control_step != self.step:
+                msg, self.pending = self.pending, None
+                if self._apply(msg):
+                    self._log(f"revolution {self.revolution}: applying control step {self.step}")
+                    self.solution, wall = self._solve(self.torque_nm)
+            elif self.pending is not None:
+                self.pending = None
+            self._publish(self.solution, wall)
+            if self.revolution % 20 == 0:
+                self._log(f"revolution {self.revolution}, control step {self.step}")
+            self.revolution += 1
+            if self.p["max_revolutions"] and self.revolution >= self.p["max_revolutions"]:
+                break
+            end = time.monotonic() + self.p["revolution_period_s"]
+            while not stop.is_set() and time.monotonic() < end:
+                spin(max(0.0, min(0.05, end - time.monotonic())))
+        executor.remove_node(self.node)
+
+    def destroy_node(self):
+        self.node.destroy_node()
+
+
+def main(argv=None) -> int:
+    return node_main(RotorSimNode, "bvi_rotor_sim", argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

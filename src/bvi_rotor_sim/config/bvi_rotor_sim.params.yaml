@@ -1,0 +1,8 @@
+# Parameters of the bvi_rotor_sim node (python -m bvi_rotor_sim.node --ros-args --params-file THIS).
+bvi_rotor_sim:
+  ros__parameters:
+    case_file: ""                 # empty = src/bvi_rotor_sim/config/hart2_default.yaml
+    model: torsion_only           # full | torsion_only
+    revolution_period_s: 0.05     # wall-clock pause between revolution ticks
+    max_revolutions: 0            # 0 = run until stopped
+    publish_surface: true
