@@ -7,6 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 from .retarded_time import retarded_delay
+from .compact import compact_kinematics
 from .source import SourceError, SourceKinematics
 
 BVISPL_LAST_HARMONIC = 40
@@ -187,13 +188,18 @@ def blade_sum(signal_pa, n_blades):
     return sum(np.roll(signal_pa, -k * shift, axis=-1) for k in range(n_blades))
 
 
-def compute_pressure(source, observers_m, n_samples=None, upsample=None) -> PressureSignals:
+def compute_pressure(source, observers_m, n_samples=None, upsample=None, loading="surface",
+                     kinematics=None) -> PressureSignals:
     """F1A thickness and loading over one revolution at observers fixed to the hub (hub axes, m).
 
     Source time: upsample x N_psi samples per revolution (periodic Fourier interpolation of the
     source data, default 4x); n_samples reception samples per revolution (default = n_tau).
+    loading: "surface" (panels) or "compact" (one chordwise-compact force per spanwise strip).
+    kinematics: a precomputed source.kinematics(n_tau) to reuse (mic and plane of one source).
     Warns when fewer than 40 BPF harmonics are resolved (BVISPL needs 6-40).
     """
+    if loading not in ("surface", "compact"):
+        raise SourceError(f"loading='{loading}': must be 'surface' or 'compact'")
     upsample = DEFAULT_UPSAMPLE if upsample is None else int(upsample)
     if upsample < 1:
         raise SourceError(f"upsample={upsample}: must be >= 1")
@@ -203,9 +209,13 @@ def compute_pressure(source, observers_m, n_samples=None, upsample=None) -> Pres
         raise SourceError(f"n_samples={n_s}: must be >= 4 and a multiple of n_blades={source.n_blades}")
     period = source.period_s
     t_obs = np.arange(n_s) * (period / n_s)
-    kin = source.kinematics(n_tau)
-    thick, load = radiate(kin, observers_m, source.freestream_velocity_m_s, source.speed_of_sound_m_s,
-                          t_obs, periodic=True, period_s=period)
+    kin = kinematics if kinematics is not None else source.kinematics(n_tau)
+    if kin.n_samples != n_tau:
+        raise SourceError(f"kinematics: {kin.n_samples} samples, expected n_tau={n_tau}")
+    args = (observers_m, source.freestream_velocity_m_s, source.speed_of_sound_m_s, t_obs)
+    thick, load = radiate(kin, *args, periodic=True, period_s=period)
+    if loading == "compact":
+        _, load = radiate(compact_kinematics(source, n_tau), *args, periodic=True, period_s=period)
     n_b = source.n_blades
     h_max = max_resolved_harmonic(n_tau, n_s, n_b)
     if h_max < BVISPL_LAST_HARMONIC:
