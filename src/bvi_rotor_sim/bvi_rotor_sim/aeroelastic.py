@@ -8,7 +8,7 @@ import numpy as np
 
 from .airfoil import Airfoil
 from .geometry import aero_stations, azimuth_grid, hub_rotation
-from .periodic import spectral_derivative_matrix
+from .periodic import fourier_interpolate, spectral_derivative_matrix
 from .sectional_aero import section_loads
 from .structure import BladeStructure
 
@@ -37,6 +37,14 @@ class AeroelasticBlade:
         self.shape_at_actuators = self.st.torsion_shape_at_radius(case.actuator_radius_m)  # (n_t, 2)
         self.set_inflow(np.zeros((self.n_t, self.r_a.size, 3)))
 
+    def actuator_moments(self, torque_nm):
+        """Generalised ATR moments (N_psi, n): only the torsion coordinates are forced."""
+        from .actuation import check_torque, generalized_moments
+
+        out = np.zeros((self.n_t, self.n))
+        out[:, self.st.dofs.torsion] = generalized_moments(check_torque(torque_nm, self.n_t), self.shape_at_actuators)
+        return out
+
     def set_inflow(self, induced_hub_m_s):
         """Fix the induced velocity field (N_psi, N_r, 3, hub axes) and its time derivative."""
         v = np.asarray(induced_hub_m_s, dtype=float)
@@ -49,10 +57,10 @@ class AeroelasticBlade:
         self.air_rot = np.einsum("ikl,irl->irk", rt, air)
         self.air_dot_rot = np.einsum("ikl,irl->irk", rt, vdot)
 
-    def pitch(self, controls, it, points):
+    def pitch(self, controls, psi, points):
         """Rigid pitch theta(psi, r) = theta_0 + twist(r) + theta_1c cos psi + theta_1s sin psi and its rates."""
         th0, th1c, th1s = controls
-        psi = self.psi[it][:, None]
+        psi = np.asarray(psi)[:, None]
         om = self.omega
         c, s = np.cos(psi), np.sin(psi)
         tw = self.st.twist_q if points == "q" else self.twist_a
@@ -61,13 +69,25 @@ class AeroelasticBlade:
         theta_dd = -om * om * (th1c * c + th1s * s) + 0.0 * tw[None, :]
         return theta, theta_d, theta_dd
 
-    def evaluate(self, q, qd, qdd, controls, gen_moment=None, it=None, full=False):
-        """Residual (B, n) for rows q[b] at azimuth steps it[b] (default: the whole grid)."""
+    def evaluate(self, q, qd, qdd, controls, gen_moment=None, it=None, full=False, psi_rad=None):
+        """Residual (B, n) for rows q[b] at azimuth steps it[b] (default: the whole grid), or at
+        arbitrary azimuths psi_rad[b] (inflow and torques Fourier-interpolated from the grid)."""
         if it is None:
             it = np.arange(self.n_t)
+        if psi_rad is None:
+            psi, air_rot, air_dot = self.psi[it], self.air_rot[it], self.air_dot_rot[it]
+            gen = None if gen_moment is None else gen_moment[it]
+        else:
+            psi = np.asarray(psi_rad, dtype=float)
+            rt = np.swapaxes(hub_rotation(psi), -1, -2)
+            air = self.case.freestream_velocity_m_s + fourier_interpolate(self.induced_hub, psi)
+            air_rot = np.einsum("ikl,irl->irk", rt, air)
+            air_dot = np.einsum("ikl,irl->irk", rt, fourier_interpolate(
+                np.einsum("ij,jrk->irk", self.d1, self.induced_hub), psi))
+            gen = None if gen_moment is None else fourier_interpolate(gen_moment, psi)
         st = self.st
         om = self.omega
-        res, inertial = st.forces(q, qd, qdd, *self.pitch(controls, it, "q"))
+        res, inertial = st.forces(q, qd, qdd, *self.pitch(controls, psi, "q"))
         struct_norm = np.linalg.norm(res)
         cb, sb = np.cos(st.beta_p), np.sin(st.beta_p)
         f = st.displacements(q, qd, qdd, self.shapes_a)
@@ -75,11 +95,11 @@ class AeroelasticBlade:
         v, vd, vdd = f["v"]
         w1, v1 = f["w1"][0], f["v1"][0]
         phi, phid, phidd = f["phi"]
-        th, thd, thdd = self.pitch(controls, it, "a")
+        th, thd, thdd = self.pitch(controls, psi, "a")
         th = th + phi
         thd = thd + phid
         thdd = thdd + phidd
-        rad = st.e + self.r_a[None, :] - st.e  # radius of the undeformed station (foreshortening neglected here)
+        rad = self.r_a[None, :]  # undeformed station radius (foreshortening neglected at the aero stations)
         pos = np.stack([rad * cb - w * sb, v, rad * sb + w * cb], -1)
         vel = np.stack([-wd * sb, vd, wd * cb], -1)
         acc = np.stack([-wdd * sb, vdd, wdd * cb], -1)
@@ -95,11 +115,11 @@ class AeroelasticBlade:
         le = le - _dot(le, tan)[..., None] * tan
         le /= np.linalg.norm(le, axis=-1, keepdims=True)
         nrm = np.cross(tan, le)
-        v_rel = self.air_rot[it] - v_sec
+        v_rel = air_rot - v_sec
         u_t = -_dot(v_rel, le)
         v_n = _dot(v_rel, nrm)
         z_cross_n = np.stack([-nrm[..., 1], nrm[..., 0], np.zeros_like(w)], -1)
-        vn_dot = _dot(self.air_dot_rot[it] - a_sec, nrm) + om * _dot(v_rel, z_cross_n) + thd * u_t
+        vn_dot = _dot(air_dot - a_sec, nrm) + om * _dot(v_rel, z_cross_n) + thd * u_t
         c = self.case
         loads = section_loads(u_t, v_n, vn_dot, thd, thdd, chord_m=c.chord_m, ea_chord=c.elastic_axis_chord,
                               airfoil=self.airfoil, density_kg_m3=c.density_kg_m3,
@@ -113,9 +133,9 @@ class AeroelasticBlade:
         q_aero[..., d.torsion] = (ds * loads.moment_ea_nm_m) @ self.shapes_a["phi"][0].T
         res = res - q_aero
         scale = struct_norm + np.linalg.norm(q_aero)
-        if gen_moment is not None:
-            res = res - gen_moment[it]
-            scale += np.linalg.norm(gen_moment)
+        if gen is not None:
+            res = res - gen
+            scale += np.linalg.norm(gen)
         if not full:
             return res, scale
         out = dict(res=res, loads=loads, pos=pos, vel_rot=v_sec, le=le, nrm=nrm, tan=tan, force=force,
@@ -125,10 +145,12 @@ class AeroelasticBlade:
     def residual(self, q, qd, qdd, controls, gen_moment=None):
         return self.evaluate(q, qd, qdd, controls, gen_moment)
 
-    def blocks(self, q, qd, qdd, r0, controls, gen_moment=None):
-        """Per-step Jacobians dR/dq, dR/dqd, dR/dqdd (N, n, n) by forward differences (R is local in time)."""
+    def blocks(self, q, qd, qdd, r0, controls, gen_moment=None, central=False):
+        """Per-step Jacobians dR/dq, dR/dqd, dR/dqdd (N, n, n) by forward (or central) differences;
+        R is local in time, so each perturbation is applied at all steps at once."""
         n_t, n = q.shape
-        steps = (1e-7, 1e-7 * self.omega, 1e-7 * self.omega ** 2)
+        h = 1e-5 if central else 1e-7
+        steps = (h, h * self.omega, h * self.omega ** 2)
         base = (q, qd, qdd)
         it = np.tile(np.arange(n_t), n)
         out = []
@@ -137,6 +159,11 @@ class AeroelasticBlade:
             pert = args[which].reshape(n, n_t, n)
             pert[np.arange(n), :, np.arange(n)] += steps[which]
             r, _ = self.evaluate(*args, controls, gen_moment, it=it)
-            jac = (r.reshape(n, n_t, n) - r0[None]) / steps[which]  # [j, i, a] = dR_ia / dx_ij
+            if central:
+                pert[np.arange(n), :, np.arange(n)] -= 2 * steps[which]
+                rm, _ = self.evaluate(*args, controls, gen_moment, it=it)
+                jac = (r - rm).reshape(n, n_t, n) / (2 * steps[which])
+            else:
+                jac = (r.reshape(n, n_t, n) - r0[None]) / steps[which]  # [j, i, a] = dR_ia / dx_ij
             out.append(np.transpose(jac, (1, 2, 0)))
         return tuple(out)

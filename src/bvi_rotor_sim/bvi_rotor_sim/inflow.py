@@ -18,6 +18,12 @@ class InflowModel(abc.ABC):
         """(N_psi, N_r, 3) induced velocity at each section, hub axes."""
 
 
+def momentum_area_m2(case):
+    """Choice: the actuator disk is the thrust-carrying annulus from the root cutout to the tip
+    (the cutout, 0.22 R by default, carries no load; Johnson, Helicopter Theory, effective disk area)."""
+    return np.pi * (case.radius_m ** 2 - case.root_cutout_m ** 2)
+
+
 def _momentum_induced_velocity(thrust_n, case):
     """Glauert momentum theory: v = T / (2 rho A sqrt(V_x^2 + (v - V_z)^2)), V_z the free-stream
     component up through the disk (shaft axes). Returns the mean induced velocity (down positive)."""
@@ -28,7 +34,7 @@ def _momentum_induced_velocity(thrust_n, case):
     t = abs(float(thrust_n))
     if t == 0.0:
         return 0.0
-    k = 2.0 * case.density_kg_m3 * case.disk_area_m2
+    k = 2.0 * case.density_kg_m3 * momentum_area_m2(case)
 
     def g(v):
         return k * v * np.sqrt(vx * vx + (v - vz) ** 2) - t
@@ -50,6 +56,7 @@ class UniformInflow(InflowModel):
         self.r_m = aero_stations(case)[0]
         self.mean_induced_m_s = _momentum_induced_velocity(
             case.thrust_target_n if thrust_n is None else thrust_n, case)
+        self._last = None  # (induced velocity used, momentum value it produced)
 
     def _distribution(self):
         return np.ones((self.psi_rad.size, self.r_m.size))
@@ -57,7 +64,17 @@ class UniformInflow(InflowModel):
     def update(self, kinematics: BladeKinematics) -> float:
         old = self.induced_velocity_m_s()
         self.psi_rad, self.r_m = np.asarray(kinematics.psi_rad), np.asarray(kinematics.r_m)
-        self.mean_induced_m_s = _momentum_induced_velocity(kinematics.thrust_n, self.case)
+        used = self.mean_induced_m_s
+        target = _momentum_induced_velocity(kinematics.thrust_n, self.case)
+        # secant on the fixed point v = v_momentum(T(v)) (plain substitution contracts slowly in hover)
+        new_v = target
+        if self._last is not None:
+            (v0, g0), h1 = self._last, target - used
+            h0 = g0 - v0
+            if abs(h1 - h0) > 1e-15 and used != v0:
+                new_v = used - h1 * (used - v0) / (h1 - h0)
+        self._last = (used, target)
+        self.mean_induced_m_s = float(new_v)
         new = self.induced_velocity_m_s()
         scale = max(np.abs(new).max(), 1e-12)
         return float(np.abs(new - old).max() / scale) if old.shape == new.shape else 1.0

@@ -22,6 +22,8 @@ PARAMETERS = [
     ("revolution_period_s", 0.05, "wall-clock pause between revolution ticks (0 = as fast as possible)",
      (0.0, 60.0)),
     ("max_revolutions", 0, "stop after this many revolutions (0 = run until stopped)", (0, 10_000_000)),
+    ("inflow", "free_wake", "wake model; free_wake (the BEM) gives the surface pressure",
+     ("free_wake", "uniform", "drees")),
     ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
 ]
 
@@ -72,6 +74,7 @@ class RotorSimNode:
         self.step = 0  # control step in force
         self.torque_nm = None
         self.solution = None
+        self.baseline = None
         self.revolution = 0
         self.period_s = 2 * np.pi / self.case.omega_rad_s
         self.exit_code = 0
@@ -83,10 +86,21 @@ class RotorSimNode:
     def _log(self, text):
         self.node.get_logger().info(text)
 
+    def _inflow(self):
+        """A fresh inflow model per solve, warm start from the baseline: the same as the identification
+        plant (bvi_atr_controller.plant), so a command gives the z the database predicts for it."""
+        kind = self.p["inflow"]
+        if kind == "free_wake":
+            from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
+            return FreeWakeInflow.from_case(self.case)
+        from bvi_rotor_sim import inflow
+        return inflow.UniformInflow(self.case) if kind == "uniform" else inflow.DreesInflow(self.case)
+
     def _solve(self, torque_nm):
         from bvi_rotor_sim.solver import solve_rotor
         t0 = time.perf_counter()
-        solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.solution)
+        solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
+                               inflow=self._inflow())
         wall = time.perf_counter() - t0
         self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
                   f"{solution.thrust_n:.1f} N, {wall:.2f} s")
@@ -132,6 +146,7 @@ class RotorSimNode:
         self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline")
         spin(0.0)
         self.solution, wall = self._solve(None)
+        self.baseline = self.solution
         while not stop.is_set() and rclpy.ok():
             spin(0.0)
             if self.pending is not None and self.pending.control_step != self.step:

@@ -19,6 +19,20 @@ def spectral_derivative_matrix(n: int) -> np.ndarray:
     return d
 
 
+def fourier_interpolate(values, psi_rad):
+    """Trigonometric interpolant of grid samples values (N, ...) at azimuths psi_rad (B,)
+    (Nyquist term split evenly, consistent with spectral_derivative_matrix)."""
+    v = np.asarray(values)
+    n = v.shape[0]
+    c = np.fft.rfft(v, axis=0) / n
+    k = np.arange(c.shape[0])
+    wgt = np.where((k == 0) | (k == n // 2), 1.0, 2.0)
+    ph = np.exp(1j * np.outer(np.asarray(psi_rad, dtype=float), k))  # (B, K)
+    coef = c * wgt.reshape((-1,) + (1,) * (v.ndim - 1))
+    out = np.tensordot(ph, coef, axes=(1, 0)).real
+    return out
+
+
 def assemble_jacobian(k_blocks, c_blocks, m_blocks, d1, d2):
     """Dense Jacobian of R_i(q_i, qd_i, qdd_i) with qd = d1 q, qdd = d2 q: (N n, N n)."""
     n_t, n, _ = k_blocks.shape

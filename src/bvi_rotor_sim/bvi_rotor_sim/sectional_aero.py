@@ -30,6 +30,9 @@ def section_loads(u_t, v_n, vn_dot, alpha_dot, alpha_ddot, *, chord_m, ea_chord,
                   density_kg_m3, speed_of_sound_m_s) -> SectionLoads:
     """Quasi-steady Greenberg loads per unit span with Prandtl-Glauert on the circulatory part.
 
+    Lift and moment follow the linear theory exactly; only the split of the forces into
+    normal/chordwise components uses the flow angle atan(v_n / u_t) (lift normal to the flow).
+
     Choice: compressibility (1/beta) scales the circulatory lift and Cm0 only; the
     non-circulatory (apparent-mass) terms are kept incompressible, as usual in comprehensive codes."""
     rho = density_kg_m3
@@ -38,10 +41,11 @@ def section_loads(u_t, v_n, vn_dot, alpha_dot, alpha_ddot, *, chord_m, ea_chord,
     speed = np.sqrt(u_t * u_t + v_n * v_n)
     mach = speed / speed_of_sound_m_s
     beta = np.sqrt(1.0 - mach * mach)
-    # 3/4-chord normal velocity (downwash incl. pitch rate and plunge), zero-lift angle
-    q34 = v_n + b * (0.5 - a) * alpha_dot - speed * airfoil.zero_lift_angle_rad
+    # Greenberg's U(t) is the chordwise component u_t (linear theory); 3/4-chord downwash incl.
+    # pitch rate and plunge, shifted by the zero-lift angle
+    q34 = v_n + b * (0.5 - a) * alpha_dot - u_t * airfoil.zero_lift_angle_rad
     gamma = 0.5 * airfoil.lift_slope_per_rad * chord_m * q34 / beta  # Kutta-Joukowski: L_c = rho U Gamma
-    lift_c = rho * speed * gamma
+    lift_c = rho * u_t * gamma
     lift_nc = np.pi * rho * b * b * (vn_dot - b * a * alpha_ddot)
     drag = 0.5 * rho * speed * speed * chord_m * airfoil.cd0
     sin_a = np.divide(v_n, speed, out=np.zeros_like(speed), where=speed > 0)
@@ -50,12 +54,12 @@ def section_loads(u_t, v_n, vn_dot, alpha_dot, alpha_ddot, *, chord_m, ea_chord,
     normal = lift_c * cos_a + drag * sin_a + lift_nc
     chordwise = lift_c * sin_a - drag * cos_a
     m0 = 0.5 * rho * speed * speed * chord_m * chord_m * airfoil.cm0 / beta
-    moment_nc = np.pi * rho * b * b * (b * a * vn_dot - 0.5 * speed * b * alpha_dot
+    moment_nc = np.pi * rho * b * b * (b * a * vn_dot - 0.5 * u_t * b * alpha_dot
                                        - b * b * (0.125 + a * a) * alpha_ddot)
     moment_ea = lift_c * b * (a + 0.5) + m0 + moment_nc  # Theodorsen Eq. for M_alpha with C = 1
     qdyn_c = 0.5 * rho * speed * speed * chord_m
     safe = np.where(qdyn_c > 0, qdyn_c, 1.0)
     cn = np.where(qdyn_c > 0, normal / safe, 0.0)
-    moment_qc = moment_ea - normal * b * (a + 0.5)  # about the quarter chord
+    moment_qc = moment_ea - (lift_c + lift_nc) * b * (a + 0.5)  # about the quarter chord (linear theory)
     cm = np.where(qdyn_c > 0, moment_qc / (safe * chord_m), 0.0)
     return SectionLoads(lift_c + lift_nc, normal, chordwise, moment_ea, gamma, cn, cm, mach)

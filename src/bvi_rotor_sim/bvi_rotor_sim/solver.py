@@ -10,7 +10,6 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .actuation import check_torque, generalized_moments
 from .aeroelastic import AeroelasticBlade
 from .hub_loads import harmonic_amplitude, sum_blades
 from .inflow import UniformInflow
@@ -146,13 +145,11 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         if initial.model == model and q_init is not None and q_init.shape[0] == case.n_azimuth:
             q0 = q_init
         controls = np.array(initial.trim_controls_rad, dtype=float)
-    gen = None
     prob = _Problem(case, model, None, q0)
     if q0 is not None and q0.shape[1] != prob.blade.n:
         prob.q = np.zeros((prob.blade.n_t, prob.blade.n))
     if torque_nm is not None:
-        gen = generalized_moments(check_torque(torque_nm, case.n_azimuth), prob.blade.shape_at_actuators)
-        prob.gen = gen
+        prob.gen = prob.blade.actuator_moments(torque_nm)
     if inflow is None:
         inflow = UniformInflow(case)
     prob.blade.set_inflow(inflow.induced_velocity_m_s())

@@ -27,7 +27,7 @@ def linearise(blade, controls):
     n_t, n = blade.n_t, blade.n
     zero = np.zeros((n_t, n))
     r0, _ = blade.evaluate(zero, zero, zero, controls)
-    k, c, m = blade.blocks(zero, zero, zero, r0, controls)
+    k, c, m = blade.blocks(zero, zero, zero, r0, controls, central=True)
     return k, c, m, -r0
 
 

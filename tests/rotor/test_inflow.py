@@ -1,0 +1,41 @@
+"""Uniform (momentum) and Drees inflow."""
+import numpy as np
+import pytest
+
+from bvi_rotor_sim.case import load_case
+from bvi_rotor_sim.inflow import DreesInflow, UniformInflow, make_inflow, momentum_area_m2
+
+
+def test_hover_uniform_inflow_is_momentum_value():
+    c = load_case().replace(advance_ratio=0.0, shaft_tilt_deg=0.0)
+    v = UniformInflow(c, thrust_n=3300.0).induced_velocity_m_s()
+    assert v.shape == (c.n_azimuth, c.n_radial, 3)
+    assert np.allclose(v[..., 2], -np.sqrt(3300.0 / (2 * c.density_kg_m3 * momentum_area_m2(c))), rtol=1e-12)
+    assert np.all(v[..., :2] == 0)
+
+
+def test_forward_flight_glauert_momentum_balance():
+    c = load_case()
+    inflow = UniformInflow(c, thrust_n=3300.0)
+    v = inflow.mean_induced_m_s
+    vinf = c.freestream_velocity_m_s
+    thrust = 2 * c.density_kg_m3 * momentum_area_m2(c) * v * np.hypot(vinf[0], v - vinf[2])
+    assert thrust == pytest.approx(3300.0, rel=1e-10)
+
+
+def test_drees_coefficients_and_mean():
+    c = load_case()
+    d = DreesInflow(c, thrust_n=3300.0)
+    kx, ky = d.coefficients()
+    mu = c.advance_ratio
+    assert ky == pytest.approx(-2 * mu)
+    assert 0 < kx < 4.0 / 3.0
+    vz = d.induced_velocity_m_s()[..., 2]
+    assert vz.mean(0) == pytest.approx(np.full(c.n_radial, -d.mean_induced_m_s), rel=1e-12)
+    # larger inflow at the rear of the disk (psi = 0 points aft)
+    assert -vz[0, -1] > -vz[c.n_azimuth // 2, -1]
+
+
+def test_unknown_inflow_name_is_refused():
+    with pytest.raises(ValueError, match="allowed"):
+        make_inflow("vortex", load_case())

@@ -1,0 +1,201 @@
+"""Trimmed periodic rotor solutions (coarse case): residuals, outputs, actuation, verification."""
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from bvi_rotor_sim.aeroelastic import AeroelasticBlade
+from bvi_rotor_sim.case import COARSE_CASE, load_case
+from bvi_rotor_sim.inflow import InflowModel
+from bvi_rotor_sim.solver import RotorSolution, solve_rotor
+from bvi_rotor_sim.structure import torsion_shapes
+from bvi_rotor_sim.torsion_only import torsion_operator
+
+BLADE_STATE = "src/bvi_msgs/msg/BladeState.msg"
+
+
+@pytest.fixture(scope="module")
+def case():
+    return load_case(COARSE_CASE)
+
+
+@pytest.fixture(scope="module")
+def solutions(case):
+    return {m: solve_rotor(case, m) for m in ("full", "torsion_only")}
+
+
+class FrozenInflow(InflowModel):
+    """A fixed induced field (isolates the blade equations from the inflow update)."""
+
+    def __init__(self, field):
+        self.field = np.array(field)
+
+    def update(self, kinematics):
+        return 0.0
+
+    def induced_velocity_m_s(self):
+        return self.field
+
+
+@pytest.mark.parametrize("model", ["full", "torsion_only"])
+def test_trimmed_periodic_solution_residuals(solutions, case, model):
+    s = solutions[model]
+    assert s.converged and s.model == model
+    assert s.residual < 1e-6  # relative harmonic-balance residual of the periodic response
+    assert abs(s.trim_residual_n) < 0.005 * case.thrust_target_n
+    assert np.all(np.abs(s.trim_residual[1:]) < 1.0)
+    assert s.hub_loads[:, 2].mean() == pytest.approx(case.thrust_target_n, rel=0.005)
+    assert s.inflow_history[-1] < case.inflow_tolerance
+
+
+def test_solution_has_every_blade_state_field(solutions, case):
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    names = [ln.split()[1] for ln in (root / BLADE_STATE).read_text().splitlines()
+             if ln.strip() and not ln.startswith("#") and not ln.startswith("std_msgs")]
+    s = solutions["full"]
+    for name in names:
+        assert hasattr(s, name), name
+    n, nr = case.n_azimuth, case.n_radial
+    for name in ("cn_m2", "torsion_rad", "flap_m", "lag_m"):
+        assert getattr(s, name).shape == (n, nr)
+    assert s.torsion_modal.shape == (n, case.n_torsion_modes)
+    assert s.hub_loads.shape == (n, 6) and s.hub_loads_nbrev_amplitude.shape == (6,)
+    assert np.all(solutions["torsion_only"].flap_m == 0) and np.all(solutions["torsion_only"].lag_m == 0)
+
+
+def test_kinematics_complete_and_consistent(solutions, case):
+    k = solutions["full"].kinematics
+    n, nr = case.n_azimuth, case.n_radial
+    for name in ("section_position_m", "chord_dir", "normal_dir", "section_velocity_m_s"):
+        assert getattr(k, name).shape == (n, nr, 3)
+    assert np.allclose(np.linalg.norm(k.chord_dir, axis=-1), 1) and np.allclose(np.linalg.norm(k.normal_dir, axis=-1), 1)
+    assert np.allclose((k.chord_dir * k.normal_dir).sum(-1), 0, atol=1e-12)
+    # blade 1 at psi = 0 points aft (+x); at 90 deg starboard (+y), moving forward (-x): counter-clockwise
+    assert k.section_position_m[0, -1, 0] > 1.9 and abs(k.section_position_m[0, -1, 1]) < 0.05
+    j = n // 4
+    assert k.section_position_m[j, -1, 1] > 1.9 and k.section_velocity_m_s[j, -1, 0] < -0.9 * case.tip_speed_m_s
+    assert np.all(k.circulation_m2_s.mean(0) > 0) and k.thrust_n == pytest.approx(solutions["full"].thrust_n)
+    assert np.all(k.normal_dir[..., 2] > 0.9)
+
+
+@pytest.mark.parametrize("model", ["full", "torsion_only"])
+def test_zero_torque_is_bit_for_bit_no_actuation(solutions, case, model):
+    s0 = solutions[model]
+    s1 = solve_rotor(case, model, torque_nm=np.zeros((2, case.n_azimuth)))
+    for name in ("cn_m2", "torsion_rad", "flap_m", "lag_m", "torsion_modal", "hub_loads", "trim_controls_rad"):
+        assert np.array_equal(getattr(s0, name), getattr(s1, name)), name
+    assert s0.thrust_n == s1.thrust_n and s0.residual == s1.residual
+
+
+def _hill_response(op, moment, n_harm):
+    """Independent harmonic balance of Eq. (2) in Fourier coefficients (Hill's method)."""
+    n_t, n = op.forcing.shape
+    om = op.omega_rad_s
+
+    def coef(a):
+        return np.fft.fft(a, axis=0) / n_t  # coefficient of exp(i k psi)
+
+    cm, cc, ck, cf = coef(op.mass), coef(op.damping), coef(op.stiffness), coef(moment)
+    ks = np.arange(-n_harm, n_harm + 1)
+    big = np.zeros((ks.size * n, ks.size * n), complex)
+    for a, k in enumerate(ks):
+        for b, l in enumerate(ks):
+            d = (k - l) % n_t
+            big[a * n:(a + 1) * n, b * n:(b + 1) * n] = ck[d] + 1j * l * om * cc[d] - (l * om) ** 2 * cm[d]
+    rhs = np.concatenate([cf[k % n_t] for k in ks])
+    x = np.linalg.solve(big, rhs).reshape(ks.size, n)
+    psi = op.psi_rad
+    return (np.exp(1j * np.outer(psi, ks)) @ x).real
+
+
+def test_torsion_only_harmonic_torque_matches_harmonic_balance_of_eq2(solutions, case):
+    base = solutions["torsion_only"]
+    fixed = case.replace(trim_enabled=False, initial_controls_deg=tuple(np.rad2deg(base.trim_controls_rad)))
+    frozen = base.state["induced_velocity_m_s"]
+    psi = base.azimuth_rad
+    torque = np.stack([8.0 * np.cos(5 * psi) + 3.0 * np.sin(4 * psi), -6.0 * np.sin(5 * psi + 0.4)])
+    s0 = solve_rotor(fixed, "torsion_only", inflow=FrozenInflow(frozen))
+    s1 = solve_rotor(fixed, "torsion_only", torque_nm=torque, inflow=FrozenInflow(frozen))
+    op = torsion_operator(fixed, s0)
+    moment = torque.T @ op.mode_shape_at_actuators.T
+    expect = _hill_response(op, moment, n_harm=case.n_azimuth // 2 - 1)
+    got = s1.torsion_modal - s0.torsion_modal
+    assert np.abs(got - expect).max() < 0.005 * np.abs(expect).max()
+    assert np.abs(expect).max() > 1e-4  # a real response (rad)
+
+
+def test_torsion_operator_layout(solutions, case):
+    s = solutions["torsion_only"]
+    op = torsion_operator(case, s)
+    n, nt = case.n_azimuth, case.n_torsion_modes
+    assert op.mass.shape == op.damping.shape == op.stiffness.shape == (n, nt, nt)
+    assert op.forcing.shape == op.baseline_modal.shape == (n, nt) and op.psi_rad.shape == (n,)
+    length = case.radius_m - case.clamp_radius_m
+    shapes = torsion_shapes(np.array(case.actuator_radius_m) - case.clamp_radius_m, length, nt)[0]
+    assert np.allclose(op.mode_shape_at_actuators, shapes)
+    # the baseline is the periodic solution of the operator's own Eq. (2)
+    d1 = case.omega_rad_s * AeroelasticBlade(case, "torsion_only").d_psi
+    q = op.baseline_modal
+    r = (np.einsum("iab,ib->ia", op.stiffness, q) + np.einsum("iab,ib->ia", op.damping, d1 @ q)
+         + np.einsum("iab,ib->ia", op.mass, d1 @ d1 @ q) - op.forcing)
+    assert np.linalg.norm(r) < 1e-6 * np.linalg.norm(op.forcing)
+    assert np.all(np.linalg.eigvalsh(0.5 * (op.mass + np.swapaxes(op.mass, 1, 2))) > 0)
+
+
+def test_hover_thrust_matches_blade_element_momentum(case):
+    hover = case.replace(advance_ratio=0.0, shaft_tilt_deg=0.0, trim_enabled=False,
+                         initial_controls_deg=(6.0, 0.0, 0.0))
+    s = solve_rotor(hover, "full")
+    assert s.converged
+    pitch = s.kinematics.pitch_rad[0]  # incl. the elastic torsion of the solution
+    edges = np.linspace(hover.root_cutout_m, hover.radius_m, hover.n_radial + 1)
+    rho, om, a0 = hover.density_kg_m3, hover.omega_rad_s, np.deg2rad(hover.zero_lift_angle_deg)
+    thrust = 0.0
+    for r, dr, th in zip(s.radius_m, np.diff(edges), pitch):
+        ut = om * r
+
+        def balance(v):  # annulus momentum = blade element (Prandtl-Glauert lift, profile drag)
+            ph = np.arctan2(v, ut)
+            cl = hover.lift_slope_per_rad * (th - ph - a0) / np.sqrt(1 - (ut * ut + v * v) / hover.speed_of_sound_m_s ** 2)
+            return 4 * np.pi * rho * r * v * v - hover.n_blades * 0.5 * rho * (ut * ut + v * v) * hover.chord_m * (
+                cl * np.cos(ph) - hover.cd0 * np.sin(ph))
+
+        v = brentq(balance, 1e-9, 60.0)
+        thrust += 4 * np.pi * rho * r * v * v * dr
+    assert s.thrust_n == pytest.approx(thrust, rel=0.02)
+
+
+def test_warm_start_reproduces_solution(solutions, case):
+    s = solutions["full"]
+    w = solve_rotor(case, "full", initial=s)
+    assert w.converged
+    assert np.allclose(w.torsion_modal, s.torsion_modal, atol=1e-6)
+    assert sum(len(h) for h in w.periodic_history) < sum(len(h) for h in s.periodic_history)
+
+
+def test_surface_pressure_is_taken_from_an_inflow_that_provides_it(solutions, case):
+    class WithSurface(FrozenInflow):
+        def surface_pressure(self, kinematics):
+            self.seen = kinematics
+            return "surface"
+
+    inflow = WithSurface(solutions["full"].state["induced_velocity_m_s"])
+    s = solve_rotor(case, "torsion_only", inflow=inflow)
+    assert s.surface == "surface" and inflow.seen is s.kinematics
+    assert solutions["full"].surface is None
+
+
+def test_bad_torque_shape_is_refused(case):
+    with pytest.raises(ValueError, match=r"\(2, 72\)"):
+        solve_rotor(case, "torsion_only", torque_nm=np.zeros((2, 10)))
+
+
+def test_unknown_model_is_refused(case):
+    with pytest.raises(ValueError, match="allowed"):
+        solve_rotor(case, "rigid")
+
+
+def test_rotor_solution_is_the_public_type(solutions):
+    assert isinstance(solutions["full"], RotorSolution)
+    assert set(RotorSolution.BLADE_STATE_FIELDS) <= set(solutions["full"].blade_state_dict())
