@@ -1,0 +1,256 @@
+"""Periodic free-wake BEM (paper Sec. 2.2, Eq. 3) as the rotor's inflow model.
+
+Per outer iteration: (1) BEM sweep over the N/N_b distinct instants (all blades at once; blade k
+at step i is blade 1 at step i + k N/N_b), far-wake strengths Gauss-Seidel from the current
+periodic trailing-edge jumps; (2) free-wake velocities at all markers (far + near wake and blade
+doublets as vortex rings, Rankine core); (3) relaxation of the periodic wake geometry along its
+characteristics. Stops when the induced field and the wake geometry change less than tolerance.
+"""
+import time
+
+import numpy as np
+
+from ..inflow import InflowModel
+from ..surface import SurfacePressureData
+from .biot_savart import SegmentSet, lattice_segments
+from .geometry import BladeGeometry
+from .morino import MorinoSolver
+from .panels import PanelSet
+from .pressure import bernoulli_pressure, surface_gradient
+from .settings import BemRotor, BemSettings
+from .wake import PeriodicWake, momentum_inflow_m_s
+
+
+def settings_from_case(case, **overrides):
+    """BemSettings from the case's bem_* fields (paper resolution in hart2_default.yaml)."""
+    kw = dict(n_chordwise_per_side=int(case.bem_n_chordwise), n_spanwise=int(case.bem_n_spanwise),
+              n_azimuth=int(case.n_azimuth), n_spirals=int(round(case.bem_n_wake_spirals)),
+              core_radius_chords=float(case.bem_vortex_core_radius_m) / float(case.chord_m))
+    if abs(case.bem_n_wake_spirals - round(case.bem_n_wake_spirals)) > 1e-9:
+        raise ValueError(f"{case.source}: bem.n_wake_spirals = {case.bem_n_wake_spirals}: whole spirals only")
+    kw.update(overrides)
+    return BemSettings(**kw)
+
+
+class FreeWakeInflow(InflowModel):
+    """Free-wake BEM inflow; also gives the blade surface pressure (SurfacePressureData)."""
+
+    def __init__(self, rotor: BemRotor, settings: BemSettings = None, psi_rad=None, r_m=None,
+                 thrust_n=0.0, progress=None):
+        self.rotor = rotor
+        self.settings = settings or BemSettings()
+        self.settings.validate(rotor.n_blades)
+        self.progress = progress
+        self.core_m = self.settings.core_radius_chords * rotor.chord_m
+        self.wake = None
+        self.geometry = None
+        self.history = []
+        self.converged = False
+        self._psi = None if psi_rad is None else np.asarray(psi_rad, float)
+        self._r = None if r_m is None else np.asarray(r_m, float)
+        self._inflow = None
+        if self._psi is not None and self._r is not None:  # momentum start, before any update
+            self._inflow = np.zeros((self._psi.size, self._r.size, 3))
+            self._inflow[..., 2] = -momentum_inflow_m_s(thrust_n, rotor)
+
+    @classmethod
+    def from_case(cls, case, settings=None, progress=None):
+        from ..geometry import aero_stations, azimuth_grid
+        return cls(BemRotor.from_case(case), settings or settings_from_case(case),
+                   psi_rad=azimuth_grid(case), r_m=aero_stations(case)[0],
+                   thrust_n=case.thrust_target_n, progress=progress)
+
+    # ---- InflowModel -------------------------------------------------------------------------
+    def update(self, kinematics) -> float:
+        t0 = time.perf_counter()
+        st, rotor = self.settings, self.rotor
+        geom = BladeGeometry(kinematics, rotor, st)
+        fresh = self.wake is None or self.wake.markers.shape[:3] != (st.n_azimuth, st.n_spirals * st.n_azimuth + 1, st.n_spanwise + 1)
+        if fresh:
+            self.wake = PeriodicWake(geom, rotor, st).prescribe(geom, momentum_inflow_m_s(kinematics.thrust_n, rotor))
+        else:
+            self.wake.attach(geom)
+        self.geometry = geom
+        self._psi_out = np.asarray(kinematics.psi_rad, float)
+        old = self._inflow
+        self.converged = False
+        prev_ll = None
+        for it in range(st.max_iterations):
+            mu_old = self.wake.mu.copy()
+            self._bem_sweep()
+            dmu = np.abs(self.wake.mu - mu_old).max() / max(np.abs(self.wake.mu).max(), 1e-12)
+            dx = 0.0
+            if st.free_wake:
+                dx = self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation) / rotor.radius_m
+            ll = self._section_inflow()
+            dll = 1.0 if prev_ll is None else np.abs(ll - prev_ll).max() / max(np.abs(ll).max(), 1e-12)
+            prev_ll = ll
+            self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx), d_inflow=float(dll),
+                                     wall_s=time.perf_counter() - t0))
+            if self.progress:
+                self.progress(self.history[-1])
+            if max(dmu, dx) < st.tolerance and it > 0:
+                self.converged = True
+                break
+        self._inflow_bem = prev_ll
+        new = _resample_to(prev_ll, geom.psi_rad, self._psi_out)
+        self._inflow = new
+        self._r = np.asarray(kinematics.r_m, float)
+        if old is None or old.shape != new.shape:
+            return 1.0
+        return float(np.abs(new - old).max() / max(np.abs(new).max(), 1e-12))
+
+    def induced_velocity_m_s(self) -> np.ndarray:
+        if self._inflow is None:
+            raise RuntimeError("FreeWakeInflow: no field yet (give psi_rad and r_m, or call update)")
+        return self._inflow.copy()
+
+    # ---- BEM sweep ---------------------------------------------------------------------------
+    def _instant(self, i):
+        g, nb = self.geometry, self.rotor.n_blades
+        return [g.blade_step(i, k, nb) for k in range(nb)]
+
+    def _bem_sweep(self):
+        g, w, st, rotor = self.geometry, self.wake, self.settings, self.rotor
+        n, p, ncap = g.n_azimuth, g.n_body, g.caps.shape[1]
+        nb = rotor.n_blades
+        npb = p + ncap
+        if not hasattr(self, "phi") or self.phi.shape != (n, npb):
+            self.phi = np.zeros((n, npb))
+            self.u_far = np.zeros((n, p, 3))
+        for i in range(n // nb):
+            steps = self._instant(i)
+            pan = PanelSet(np.concatenate([np.concatenate([g.body[s], g.caps[s]]) for s in steps]))
+            b, c = pan.influence(pan.centroid, self_index=np.arange(pan.n), far_factor=st.far_factor)
+            near = PanelSet(np.concatenate([w.near_wake_quads(s) for s in steps]))
+            _, cw = near.influence(pan.centroid, want_source=False, far_factor=st.far_factor)
+            te_u = np.concatenate([k * npb + g.te_upper for k in range(nb)])
+            te_l = np.concatenate([k * npb + g.te_lower for k in range(nb)])
+            segs = [w.segments(s, first_ring=1) for s in steps]
+            far = SegmentSet(*(np.concatenate(x) for x in zip(*segs)), self.core_m)
+            u_i = far.velocity(pan.centroid)
+            v_b = np.concatenate([np.concatenate([g.body_velocity_m_s[s], g.cap_velocity_m_s[s]]) for s in steps])
+            sigma = ((v_b - rotor.v_inf - u_i) * pan.normal).sum(1)
+            solver = MorinoSolver(b, c, cw, te_u, te_l)
+            phi = solver.solve(sigma)
+            for k, s in enumerate(steps):
+                blk = slice(k * npb, (k + 1) * npb)
+                self.phi[s] = phi[blk]
+                self.u_far[s] = u_i[blk][:p]
+                w.mu[s] = phi[blk][g.te_upper] - phi[blk][g.te_lower]
+
+    # ---- wake velocities ---------------------------------------------------------------------
+    def _blade_segments(self, s):
+        """Blade-1 doublets at step s as vortex rings (body lattice + end caps)."""
+        g = self.geometry
+        p = g.n_body
+        a, b, gam = lattice_segments(g.nodes[s], self.phi[s, :p].reshape(g.nc, g.ns))
+        caps = g.caps[s]  # ring of a ccw quad with strength mu: c0 -> c3 -> c2 -> c1
+        ca = caps[:, [0, 3, 2, 1]]
+        cb = caps[:, [3, 2, 1, 0]]
+        cg = np.repeat(self.phi[s, p:], 4)
+        return (np.concatenate([a, ca.reshape(-1, 3)]), np.concatenate([b, cb.reshape(-1, 3)]),
+                np.concatenate([gam, cg]))
+
+    def _wake_velocities(self):
+        g, w, st = self.geometry, self.wake, self.settings
+        n, nb = g.n_azimuth, self.rotor.n_blades
+        ages = np.unique(np.concatenate([np.arange(0, w.n_rings + 1, st.wake_velocity_stride), [w.n_rings]]))
+        u = np.zeros_like(w.markers)
+        for i in range(n // nb):
+            steps = self._instant(i)
+            parts = [w.segments(s) for s in steps] + [self._blade_segments(s) for s in steps]
+            segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.core_m)
+            tgt = np.stack([w.markers[s][ages] for s in steps])
+            vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
+            for k, s in enumerate(steps):
+                u[s][ages] = vel[k]
+        if ages.size < w.n_rings + 1:  # linear interpolation in age between evaluated ages
+            j = np.arange(w.n_rings + 1)
+            hi = np.clip(np.searchsorted(ages, j), 1, ages.size - 1)
+            lo = hi - 1
+            t = ((j - ages[lo]) / (ages[hi] - ages[lo]))[None, :, None, None]
+            u = u[:, ages[lo]] * (1 - t) + u[:, ages[hi]] * t
+        return u
+
+    def _section_inflow(self):
+        """Wake inflow at the kinematics sections (quarter chord), lifting-line wake.
+
+        Choice: near + far wakes of all blades with the age-0 markers moved from the trailing edge
+        to the quarter-chord line (bound vortex + trailed legs over the chord, Weissinger); the
+        blade's own bound segment induces nothing on its own line (Rankine core), so this is the
+        3D correction a 2D quasi-steady (Greenberg) section lacks.
+        """
+        g, w = self.geometry, self.wake
+        n, nb = g.n_azimuth, self.rotor.n_blades
+        out = np.zeros((n, g.section_qc_m.shape[1], 3))
+        for i in range(n // nb):
+            steps = self._instant(i)
+            parts = [w.segments(s, row0=g.quarter_chord_m[s]) for s in steps]
+            segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.core_m)
+            tgt = np.stack([g.section_qc_m[s] for s in steps])
+            vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
+            for k, s in enumerate(steps):
+                out[s] = vel[k]
+        return out
+
+    # ---- outputs -----------------------------------------------------------------------------
+    def surface_pressure(self, kinematics=None) -> SurfacePressureData:
+        """Unsteady Bernoulli pressure on blade 1's panels at every step (air frame).
+
+        Choice: the time derivative uses the scattered potential only; the incident (far-wake)
+        potential is continuous through the thin blade and its rate loads both faces alike.
+        """
+        if self.geometry is None:
+            if kinematics is None:
+                raise RuntimeError("FreeWakeInflow.surface_pressure: call update(kinematics) first")
+            self.update(kinematics)
+        g, rotor = self.geometry, self.rotor
+        n, p = g.n_azimuth, g.n_body
+        pan = PanelSet(g.body.reshape(-1, 4, 3))
+        cen = pan.centroid.reshape(n, g.nc, g.ns, 3)
+        nrm = pan.normal.reshape(n, g.nc, g.ns, 3)
+        phi = self.phi[:, :p]
+        dphi_dt = (np.roll(phi, -1, axis=0) - np.roll(phi, 1, axis=0)) / (2 * g.dt_s)
+        grad = surface_gradient(cen, nrm, phi.reshape(n, g.nc, g.ns)).reshape(n, p, 3)
+        nrm = nrm.reshape(n, p, 3)
+        v_ba = g.body_velocity_m_s - rotor.v_inf  # panel velocity relative to the air
+        vn = (v_ba * nrm).sum(-1)
+        u_t = self.u_far - (self.u_far * nrm).sum(-1)[..., None] * nrm
+        v_air = grad + u_t + vn[..., None] * nrm
+        pres = bernoulli_pressure(rotor.density_kg_m3, dphi_dt, v_air, v_ba)
+        return SurfacePressureData(azimuth_rad=g.psi_rad.copy(), n_chordwise=g.nc, n_spanwise=g.ns,
+                                   panel_centroid_m=cen.reshape(n, p, 3), panel_normal=nrm,
+                                   panel_area_m2=pan.area.reshape(n, p)[0].copy(), pressure_pa=pres)
+
+    def tip_vortex_path_m(self, step=0):
+        """(n_rings + 1, 3) tip markers of blade 1's wake over age at the given step."""
+        return self.wake.tip_path_m(step)
+
+
+def _resample_to(values, psi_from, psi_to):
+    """Periodic linear resampling of (N, ...) values from psi_from onto arbitrary psi_to."""
+    psi_to = np.mod(np.asarray(psi_to, float), 2 * np.pi)
+    n = psi_from.size
+    if psi_to.size == n and np.allclose(psi_to, psi_from, atol=1e-9):
+        return values.copy()
+    x = psi_to / (2 * np.pi) * n
+    k = np.floor(x).astype(int)
+    t = (x - k).reshape((-1,) + (1,) * (values.ndim - 1))
+    return values[k % n] * (1 - t) + values[(k + 1) % n] * t
+
+
+def sectional_loads(surface: SurfacePressureData, geometry, rotor: BemRotor):
+    """Strip normal force per unit span (N_psi, Ns) along the strip's upper-surface mean normal,
+    strip radii (Ns,), and Cn M^2 = F'_n / (rho c a^2 / 2): the cross-check of the Greenberg loads."""
+    n, nc, ns = surface.n_azimuth, surface.n_chordwise, surface.n_spanwise
+    f = -(surface.pressure_pa[..., None] * surface.panel_normal * surface.panel_area_m2[None, :, None])
+    f = f.reshape(n, nc, ns, 3).sum(1)
+    up = surface.panel_normal.reshape(n, nc, ns, 3)[:, nc // 2:].sum(1)
+    up /= np.linalg.norm(up, axis=-1, keepdims=True)
+    qc = geometry.quarter_chord_m
+    width = np.linalg.norm(qc[:, 1:] - qc[:, :-1], axis=-1)
+    fn = (f * up).sum(-1) / width
+    radius = 0.5 * (geometry.r_nodes_m[1:] + geometry.r_nodes_m[:-1])
+    cn_m2 = fn / (0.5 * rotor.density_kg_m3 * rotor.chord_m * rotor.speed_of_sound_m_s ** 2)
+    return radius, fn, cn_m2

@@ -1,0 +1,98 @@
+"""BEM discretisation settings and the rotor data the BEM needs."""
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class BemSettings:
+    """Paper Sec. 4 defaults: 15+15 chordwise, 18 spanwise, 180 steps, 2-spiral wake."""
+
+    n_chordwise_per_side: int = 15
+    n_spanwise: int = 18
+    n_azimuth: int = 180
+    n_spirals: int = 2
+    # Choice: Rankine core 0.1 c (HART II PIV tip-vortex cores ~0.1 c at BVI ages); it also
+    # spans the wake-panel size at the tip (0.55 c per 2 deg step), keeping the sheet regular.
+    core_radius_chords: float = 0.1
+    airfoil: str = "23012"
+    free_wake: bool = True
+    max_iterations: int = 12
+    wake_relaxation: float = 0.5
+    tolerance: float = 2e-3  # relative change of the induced field and of the wake geometry
+    # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age.
+    wake_velocity_stride: int = 2
+    far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
+
+    @classmethod
+    def coarse(cls, **kw):
+        """Coarse preset for tests and the quick demo (selected explicitly, never silently)."""
+        base = dict(n_chordwise_per_side=6, n_spanwise=8, n_azimuth=72, n_spirals=1,
+                    wake_velocity_stride=1)
+        base.update(kw)
+        return cls(**base)
+
+    def with_(self, **kw):
+        return replace(self, **kw)
+
+    def validate(self, n_blades):
+        checks = [("n_chordwise_per_side", self.n_chordwise_per_side >= 2, ">= 2"),
+                  ("n_spanwise", self.n_spanwise >= 2, ">= 2"),
+                  ("n_azimuth", self.n_azimuth >= 8 and self.n_azimuth % n_blades == 0,
+                   f">= 8 and a multiple of n_blades = {n_blades}"),
+                  ("n_spirals", self.n_spirals >= 1, ">= 1"),
+                  ("core_radius_chords", 0.0 < self.core_radius_chords < 1.0, "in (0, 1)"),
+                  ("max_iterations", self.max_iterations >= 1, ">= 1"),
+                  ("wake_relaxation", 0.0 < self.wake_relaxation <= 1.0, "in (0, 1]"),
+                  ("tolerance", self.tolerance > 0.0, "> 0"),
+                  ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
+                  ("far_factor", self.far_factor >= 2.0, ">= 2")]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"BemSettings.{name} = {getattr(self, name)!r}: allowed {allowed}")
+
+
+@dataclass(frozen=True)
+class BemRotor:
+    """Rotor data for the BEM (hub axes: x aft, y starboard, z up; SI)."""
+
+    n_blades: int
+    radius_m: float
+    chord_m: float
+    root_cutout_m: float
+    omega_rad_s: float
+    freestream_velocity_m_s: tuple  # velocity of the air relative to the hub
+    density_kg_m3: float
+    speed_of_sound_m_s: float = 340.0
+
+    def __post_init__(self):
+        v = np.asarray(self.freestream_velocity_m_s, dtype=float)
+        checks = [("n_blades", self.n_blades >= 1, ">= 1"),
+                  ("radius_m", self.radius_m > 0, "> 0"),
+                  ("chord_m", 0 < self.chord_m < self.radius_m, "in (0, radius_m)"),
+                  ("root_cutout_m", 0 <= self.root_cutout_m < self.radius_m, "in [0, radius_m)"),
+                  ("omega_rad_s", self.omega_rad_s > 0, "> 0 (counter-clockwise from above)"),
+                  ("freestream_velocity_m_s", v.shape == (3,) and np.all(np.isfinite(v)), "3 finite values"),
+                  ("density_kg_m3", self.density_kg_m3 > 0, "> 0"),
+                  ("speed_of_sound_m_s", self.speed_of_sound_m_s > 0, "> 0")]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"BemRotor.{name} = {getattr(self, name)!r}: allowed {allowed}")
+
+    @property
+    def v_inf(self):
+        return np.asarray(self.freestream_velocity_m_s, dtype=float)
+
+    @classmethod
+    def from_case(cls, case):
+        """Read the fields from a RotorCase-like object (attributes of the same names)."""
+        names = ["n_blades", "radius_m", "chord_m", "root_cutout_m", "omega_rad_s",
+                 "freestream_velocity_m_s", "density_kg_m3"]
+        missing = [n for n in names if not hasattr(case, n)]
+        if missing:
+            raise ValueError(f"BemRotor.from_case: case {type(case).__name__} lacks {missing}")
+        kw = {n: getattr(case, n) for n in names}
+        kw["freestream_velocity_m_s"] = tuple(np.asarray(kw["freestream_velocity_m_s"], float))
+        if hasattr(case, "speed_of_sound_m_s"):
+            kw["speed_of_sound_m_s"] = case.speed_of_sound_m_s
+        return cls(**kw)

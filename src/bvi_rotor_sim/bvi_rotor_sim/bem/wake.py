@@ -1,0 +1,81 @@
+"""Periodic wake of blade 1: markers on the azimuth x wake-age grid and their relaxation.
+
+markers[i, j, s]: position at step i of the point shed from span node s at step i - j (age j
+steps); ring (i, j, s) between ages j and j+1 has the trailing-edge jump of step i - j. Ring 0
+is the near wake (implicit Kutta condition in the BEM), rings >= 1 the far wake. Blade k at step
+i is blade 1 at step i + k N / N_b (identical blades), so this one wake serves all blades.
+"""
+import numpy as np
+
+from .biot_savart import lattice_segments
+
+
+def momentum_inflow_m_s(thrust_n, rotor):
+    """Uniform induced velocity (downward, m/s) by Glauert's momentum theory."""
+    area = np.pi * rotor.radius_m ** 2
+    w = rotor.v_inf
+    wxy = np.hypot(w[0], w[1])
+    v = np.sqrt(max(thrust_n, 0.0) / (2 * rotor.density_kg_m3 * area)) + 1e-9
+    for _ in range(200):
+        v_new = max(thrust_n, 0.0) / (2 * rotor.density_kg_m3 * area * np.hypot(wxy, v - w[2]) + 1e-12)
+        v = 0.5 * (v + v_new)
+    return v
+
+
+class PeriodicWake:
+    def __init__(self, geometry, rotor, settings):
+        self.n = geometry.n_azimuth
+        self.ns = geometry.ns
+        self.n_rings = settings.n_spirals * self.n
+        self.dt_s = geometry.dt_s
+        self.v_inf = rotor.v_inf
+        self.markers = np.zeros((self.n, self.n_rings + 1, self.ns + 1, 3))
+        self.mu = np.zeros((self.n, self.ns))  # trailing-edge potential jump of blade 1
+
+    def prescribe(self, geometry, v_down_m_s):
+        """Undistorted wake: shed points convected by free stream + uniform momentum inflow."""
+        j = np.arange(self.n_rings + 1)
+        src = (np.arange(self.n)[:, None] - j[None, :]) % self.n
+        vel = self.v_inf + np.array([0.0, 0.0, -v_down_m_s])
+        self.markers = geometry.te_m[src] + (j * self.dt_s)[None, :, None, None] * vel
+        return self
+
+    def attach(self, geometry):
+        """Put age-0 markers on the current trailing edge (warm start after a blade change)."""
+        self.markers[:, 0] = geometry.te_m
+
+    def ring_gamma(self, i):
+        """(n_rings, Ns) ring strengths of the wake at step i."""
+        return self.mu[(i - np.arange(self.n_rings)) % self.n]
+
+    def segments(self, i, first_ring=0, row0=None):
+        """Vortex segments of the wake at step i, rings first_ring.. (row0 replaces age-0 markers)."""
+        m = self.markers[i]
+        if row0 is not None:
+            m = m.copy()
+            m[0] = row0
+        return lattice_segments(m[first_ring:], self.ring_gamma(i)[first_ring:])
+
+    def near_wake_quads(self, i):
+        """Near-wake panel corners (Ns, 4, 3), normal oriented like the upper surface."""
+        m = self.markers[i, :2]
+        return np.stack([m[0, :-1], m[1, :-1], m[1, 1:], m[0, 1:]], axis=1)
+
+    def relax(self, geometry, u_m_s, omega):
+        """One relaxation sweep; returns the RMS marker change over the radius.
+
+        Along each characteristic (fixed shed time), trapezoidal rule with the frozen velocities:
+        X(i, j+1) = X(i-1, j) + dt (V_inf + (u(i-1, j) + u(i, j+1)) / 2).
+        """
+        new = np.empty_like(self.markers)
+        new[:, 0] = geometry.te_m
+        for j in range(self.n_rings):
+            new[:, j + 1] = (np.roll(new[:, j], 1, axis=0) + self.dt_s * (
+                self.v_inf + 0.5 * (np.roll(u_m_s[:, j], 1, axis=0) + u_m_s[:, j + 1])))
+        delta = new - self.markers
+        self.markers = self.markers + omega * delta
+        return float(np.sqrt((delta ** 2).sum(-1).mean()))
+
+    def tip_path_m(self, step=0):
+        """Tip-vortex path of blade 1 (the tip node markers over age) at the given step."""
+        return self.markers[step, :, -1].copy()
