@@ -199,3 +199,34 @@ def test_unknown_model_is_refused(case):
 def test_rotor_solution_is_the_public_type(solutions):
     assert isinstance(solutions["full"], RotorSolution)
     assert set(RotorSolution.BLADE_STATE_FIELDS) <= set(solutions["full"].blade_state_dict())
+
+
+def test_time_marching_one_revolution_returns_to_the_harmonic_balance_state(case):
+    """Independent periodicity check: integrate Eq. (1) in time (DOP853) over one revolution from the
+    harmonic-balance state; the state change over the revolution is below 1e-6 relative."""
+    from scipy.integrate import solve_ivp
+
+    from bvi_rotor_sim.periodic import solve_periodic
+
+    small = case.replace(n_flap_modes=2, n_lag_modes=1, n_torsion_modes=2)
+    s = solve_rotor(small, "full")
+    b = AeroelasticBlade(small, "full")
+    b.set_inflow(s.state["induced_velocity_m_s"])
+    ctl = s.trim_controls_rad
+    res, _ = solve_periodic(lambda q, qd, qdd: b.evaluate(q, qd, qdd, ctl),
+                            lambda q, qd, qdd, r: b.blocks(q, qd, qdd, r, ctl), s.state["q"], b.d1, b.d2, 1e-12, 20)
+    assert res.converged
+    n = b.n
+
+    def rhs(t, y):  # R is linear in qdd: M(q, t) from unit accelerations
+        x, xd = y[:n], y[n:]
+        acc = np.zeros((n + 1, n))
+        acc[1:] = np.eye(n)
+        r, _ = b.evaluate(np.tile(x, (n + 1, 1)), np.tile(xd, (n + 1, 1)), acc, ctl,
+                          psi_rad=np.full(n + 1, small.omega_rad_s * t))
+        return np.concatenate([xd, np.linalg.solve((r[1:] - r[0]).T, -r[0])])
+
+    y0 = np.concatenate([res.q[0], (b.d1 @ res.q)[0]])
+    out = solve_ivp(rhs, (0.0, 2 * np.pi / small.omega_rad_s), y0, method="DOP853", rtol=1e-8, atol=1e-10)
+    assert out.success
+    assert np.abs(out.y[:, -1] - y0).max() < 1e-6 * np.abs(y0).max()
