@@ -112,14 +112,12 @@ def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, 
                 if k1 <= k0:
                     continue
                 # cubic Lagrange on non-uniform nodes: node values pre-divided by their denominators
-                ga = ft[ja] / ((ta - tb) * (ta - tc) * (ta - td))
-                gb = ft[j] / ((tb - ta) * (tb - tc) * (tb - td))
-                gc = ft[jc] / ((tc - ta) * (tc - tb) * (tc - td))
-                gd = ft[jd] / ((td - ta) * (td - tb) * (td - tc))
-                ha = fl[ja] / ((ta - tb) * (ta - tc) * (ta - td))
-                hb = fl[j] / ((tb - ta) * (tb - tc) * (tb - td))
-                hc = fl[jc] / ((tc - ta) * (tc - tb) * (tc - td))
-                hd = fl[jd] / ((td - ta) * (td - tb) * (td - tc))
+                ia = 1.0 / ((ta - tb) * (ta - tc) * (ta - td))
+                ib = 1.0 / ((tb - ta) * (tb - tc) * (tb - td))
+                ic = 1.0 / ((tc - ta) * (tc - tb) * (tc - td))
+                id_ = 1.0 / ((td - ta) * (td - tb) * (td - tc))
+                ga, gb, gc, gd = ft[ja] * ia, ft[j] * ib, ft[jc] * ic, ft[jd] * id_
+                ha, hb, hc, hd = fl[ja] * ia, fl[j] * ib, fl[jc] * ic, fl[jd] * id_
                 for k in range(k0, k1):
                     tt = t_obs0 + k * dt_obs
                     ea, eb, ec, ed = tt - ta, tt - tb, tt - tc, tt - td

@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.fft
+import numba
 from numba import njit, prange
 
 SOURCE_FIELDS = ("azimuth_rad", "n_chordwise", "n_spanwise", "panel_centroid_m", "panel_normal",
@@ -95,6 +96,20 @@ def _to_f1a_channels(d, area, u, c0, rho0):
             d[i, 14, j] = (pd * nx + p * ndx) * ds
             d[i, 15, j] = (pd * ny + p * ndy) * ds
             d[i, 16, j] = (pd * nz + p * ndz) * ds
+
+
+_WORKSPACE = {}
+
+
+def _spectrum_workspace(shape, n_k):
+    """Reused zero-padded spectrum buffer (saves page faults per revolution); bins >= n_k are zero."""
+    buf = _WORKSPACE.get(shape)
+    if buf is None:
+        _WORKSPACE.clear()
+        buf = _WORKSPACE[shape] = np.zeros(shape, dtype=complex)
+    else:
+        buf[..., n_k:] = 0.0  # irfft(overwrite_x=True) may have used the buffer as scratch
+    return buf
 
 
 @dataclass
@@ -223,6 +238,7 @@ class AcousticSource:
                               f"n_blades={self.n_blades}")
         base = np.concatenate([self.panel_centroid_m, self.panel_normal, self.pressure_pa[..., None]], axis=2)
         coef = scipy.fft.rfft(np.ascontiguousarray(np.transpose(base, (1, 2, 0))), axis=-1)  # (N_p, 7, K)
+        coef *= n_tau / n_psi  # irfft normalisation of the longer grid
         n_k = coef.shape[-1]
         k = 1j * self.omega_rad_s * np.arange(n_k)
         nyq = n_psi % 2 == 0
@@ -231,7 +247,7 @@ class AcousticSource:
         k_odd = k.copy()
         if nyq:
             k_odd[-1] = 0.0  # odd derivatives of the Nyquist cosine vanish on the grid
-        spec = np.zeros((self.n_panels, N_CHANNELS, n_tau // 2 + 1), dtype=complex)
+        spec = _spectrum_workspace((self.n_panels, N_CHANNELS, n_tau // 2 + 1), n_k)
         spec[:, 0:3, :n_k] = coef[:, 0:3]
         spec[:, 3:6, :n_k] = coef[:, 0:3] * k_odd
         spec[:, 6:9, :n_k] = coef[:, 0:3] * k ** 2
@@ -239,7 +255,7 @@ class AcousticSource:
         spec[:, 12:15, :n_k] = coef[:, 3:6] * k_odd
         spec[:, 15, :n_k] = coef[:, 6]
         spec[:, 16, :n_k] = coef[:, 6] * k_odd
-        data = scipy.fft.irfft(spec, n=n_tau, axis=-1, overwrite_x=True) * (n_tau / n_psi)
+        data = scipy.fft.irfft(spec, n=n_tau, axis=-1, overwrite_x=True, workers=numba.get_num_threads())
         _to_f1a_channels(data, self.panel_area_m2, np.asarray(self.freestream_velocity_m_s, dtype=float),
                          self.speed_of_sound_m_s, self.density_kg_m3)
         return SourceKinematics(data, dtau_s=self.period_s / n_tau)
