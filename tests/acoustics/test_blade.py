@@ -11,6 +11,9 @@ from bvi_acoustics.synthetic import synthetic_source
 
 from f1_reference import formulation1, rotating_points
 
+# coarse source/observer grids on purpose here: the BVISPL-resolution warning is expected
+pytestmark = pytest.mark.filterwarnings("ignore:acoustics resolves BPF harmonics")
+
 
 def _rigid_hover_blade():
     return synthetic_source(n_azimuth=72, n_chordwise=12, n_spanwise=6, lift=False, bvi=False, hover=True,

@@ -6,14 +6,14 @@ import numpy as np
 from bvi_acoustics import driver
 from bvi_acoustics.source import SOURCE_FIELDS
 from bvi_acoustics.synthetic import synthetic_source
+from bvi_rotor_sim.surface import SurfacePressureData
 
 
 def _write_case(folder, bvi=True):
     folder.mkdir()
     src = synthetic_source(n_azimuth=180, n_chordwise=8, n_spanwise=6, bvi=bvi)
-    np.savez(folder / "surface_pressure.npz", **{f: np.asarray(getattr(src, f)).ravel() if f.startswith("p")
-                                                 else getattr(src, f) for f in SOURCE_FIELDS},
-             n_azimuth=src.n_azimuth)
+    # the rotor simulator's own writer (its field names are the message's)
+    SurfacePressureData(**{f: getattr(src, f) for f in SOURCE_FIELDS}).save_npz(folder / "surface_pressure.npz")
     info = dict(case_name="synthetic", n_blades=src.n_blades, radius_m=2.0, omega_rad_s=src.omega_rad_s,
                 freestream_velocity_m_s=list(src.freestream_velocity_m_s), speed_of_sound_m_s=src.speed_of_sound_m_s,
                 density_kg_m3=src.density_kg_m3, n_azimuth=src.n_azimuth)

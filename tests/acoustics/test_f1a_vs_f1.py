@@ -10,6 +10,9 @@ from bvi_acoustics.source import AcousticSource
 
 from f1_reference import formulation1, rotating_points
 
+# coarse source/observer grids on purpose here: the BVISPL-resolution warning is expected
+pytestmark = pytest.mark.filterwarnings("ignore:acoustics resolves BPF harmonics")
+
 OMEGA, RADIUS, C0, RHO0, AREA = 100.0, 1.5, 340.0, 1.2, 1e-3  # tip Mach 0.44
 N_PSI = 36
 OBSERVER = np.array([2.5, 1.0, -1.0])
