@@ -68,6 +68,7 @@ def test_default_observers_and_planes():
         load_plane("nope")
 
 
+@pytest.mark.filterwarnings("ignore:band 6-40")
 def test_evaluate_and_resolution_claim_for_bvispl():
     """Default upsampling (4 x 180 steps) resolves BPF 40: BVISPL and z agree with an 8x run."""
     src = synthetic_source(n_azimuth=180, n_chordwise=10, n_spanwise=8)
