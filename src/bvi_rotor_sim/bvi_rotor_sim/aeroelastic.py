@@ -159,7 +159,7 @@ class AeroelasticBlade:
             pert = args[which].reshape(n, n_t, n)
             pert[np.arange(n), :, np.arange(n)] += steps[which]
             r, _ = self.evaluate(*args, controls, gen_moment, it=it)
-            if central:
+            if central and which < 2:  # R is exactly linear in qdd: one-sided there
                 pert[np.arange(n), :, np.arange(n)] -= 2 * steps[which]
                 rm, _ = self.evaluate(*args, controls, gen_moment, it=it)
                 jac = (r - rm).reshape(n, n_t, n) / (2 * steps[which])

@@ -42,7 +42,6 @@ def trim_newton(evaluate, controls0, tol_thrust_n, tol_moment_nm, max_iter, prog
                 xp = x.copy()
                 xp[k] += delta_rad[k]
                 jac[:, k] = (np.asarray(evaluate(xp)) - r) / delta_rad[k]
-            evaluate(x)  # leave the caller's state at x
         dx = -np.linalg.solve(jac, r)
         x_new = x + dx
         r_new = np.asarray(evaluate(x_new), dtype=float)

@@ -55,7 +55,7 @@ actuators:
 solver:
   periodic_tolerance: 1.0e-9      # relative harmonic-balance residual (required < 1e-6)
   max_newton_iterations: 30
-  inflow_tolerance: 1.0e-6        # relative change of the induced field between coupled iterations
+  inflow_tolerance: 1.0e-4        # relative change of the induced field between coupled passes (consistent with the trim tolerance)
   max_inflow_iterations: 30
 bem:
   n_chordwise_per_surface: 15     # upper and lower surface each
