@@ -44,6 +44,8 @@ class FreeWakeInflow(InflowModel):
         self.core_m = self.settings.core_radius_chords * rotor.chord_m
         self.wake = None
         self.geometry = None
+        self.phi = None
+        self._systems = None
         self.history = []
         self.converged = False
         self._psi = None if psi_rad is None else np.asarray(psi_rad, float)
@@ -67,17 +69,20 @@ class FreeWakeInflow(InflowModel):
         geom = BladeGeometry(kinematics, rotor, st)
         fresh = self.wake is None or self.wake.markers.shape[:3] != (st.n_azimuth, st.n_spirals * st.n_azimuth + 1, st.n_spanwise + 1)
         if fresh:
-            self.wake = PeriodicWake(geom, rotor, st).prescribe(geom, momentum_inflow_m_s(kinematics.thrust_n, rotor))
+            self.wake = PeriodicWake(geom, rotor, st).prescribe(
+                geom, momentum_inflow_m_s(kinematics.thrust_n, rotor), rotor.radius_m, rotor.omega_rad_s)
         else:
             self.wake.attach(geom)
         self.geometry = geom
+        self._systems = None
         self._psi_out = np.asarray(kinematics.psi_rad, float)
         old = self._inflow
         self.converged = False
         prev_ll = None
         for it in range(st.max_iterations):
             mu_old = self.wake.mu.copy()
-            self._bem_sweep()
+            for _ in range(st.bem_sweeps):
+                self._bem_sweep()
             dmu = np.abs(self.wake.mu - mu_old).max() / max(np.abs(self.wake.mu).max(), 1e-12)
             dx = 0.0
             if st.free_wake:
@@ -110,34 +115,49 @@ class FreeWakeInflow(InflowModel):
         g, nb = self.geometry, self.rotor.n_blades
         return [g.blade_step(i, k, nb) for k in range(nb)]
 
+    def _bem_system(self, i):
+        """Panels, body velocities and the LU-factored Morino system of instant i (cached).
+
+        Choice: the near-wake panel (one step behind the trailing edge) enters the factorised
+        matrix with its geometry at the first sweep after an update(); the free wake moves it
+        little, and refactoring every sweep would cost more than the rest of the sweep.
+        """
+        g, w, st, nb = self.geometry, self.wake, self.settings, self.rotor.n_blades
+        npb = g.n_body + g.caps.shape[1]
+        steps = self._instant(i)
+        pan = PanelSet(np.concatenate([np.concatenate([g.body[s], g.caps[s]]) for s in steps]))
+        b, c = pan.influence(pan.centroid, self_index=np.arange(pan.n), far_factor=st.far_factor)
+        near = PanelSet(np.concatenate([w.near_wake_quads(s) for s in steps]))
+        _, cw = near.influence(pan.centroid, want_source=False, far_factor=st.far_factor)
+        te_u = np.concatenate([k * npb + g.te_upper for k in range(nb)])
+        te_l = np.concatenate([k * npb + g.te_lower for k in range(nb)])
+        v_b = np.concatenate([np.concatenate([g.body_velocity_m_s[s], g.cap_velocity_m_s[s]]) for s in steps])
+        return dict(steps=steps, centroid=pan.centroid, normal=pan.normal, v_b=v_b,
+                    solver=MorinoSolver(b, c, cw, te_u, te_l))
+
     def _bem_sweep(self):
         g, w, st, rotor = self.geometry, self.wake, self.settings, self.rotor
         n, p, ncap = g.n_azimuth, g.n_body, g.caps.shape[1]
         nb = rotor.n_blades
         npb = p + ncap
-        if not hasattr(self, "phi") or self.phi.shape != (n, npb):
+        if getattr(self, "phi", None) is None or self.phi.shape != (n, npb):
             self.phi = np.zeros((n, npb))
             self.u_far = np.zeros((n, p, 3))
-        for i in range(n // nb):
-            steps = self._instant(i)
-            pan = PanelSet(np.concatenate([np.concatenate([g.body[s], g.caps[s]]) for s in steps]))
-            b, c = pan.influence(pan.centroid, self_index=np.arange(pan.n), far_factor=st.far_factor)
-            near = PanelSet(np.concatenate([w.near_wake_quads(s) for s in steps]))
-            _, cw = near.influence(pan.centroid, want_source=False, far_factor=st.far_factor)
-            te_u = np.concatenate([k * npb + g.te_upper for k in range(nb)])
-            te_l = np.concatenate([k * npb + g.te_lower for k in range(nb)])
+        if self._systems is None:
+            self._systems = [self._bem_system(i) for i in range(n // nb)]
+        for sysm in self._systems:
+            steps = sysm["steps"]
             segs = [w.segments(s, first_ring=1) for s in steps]
             far = SegmentSet(*(np.concatenate(x) for x in zip(*segs)), self.core_m)
-            u_i = far.velocity(pan.centroid)
-            v_b = np.concatenate([np.concatenate([g.body_velocity_m_s[s], g.cap_velocity_m_s[s]]) for s in steps])
-            sigma = ((v_b - rotor.v_inf - u_i) * pan.normal).sum(1)
-            solver = MorinoSolver(b, c, cw, te_u, te_l)
-            phi = solver.solve(sigma)
+            u_i = far.velocity(sysm["centroid"])
+            sigma = ((sysm["v_b"] - rotor.v_inf - u_i) * sysm["normal"]).sum(1)
+            phi = sysm["solver"].solve(sigma)
             for k, s in enumerate(steps):
                 blk = slice(k * npb, (k + 1) * npb)
                 self.phi[s] = phi[blk]
                 self.u_far[s] = u_i[blk][:p]
-                w.mu[s] = phi[blk][g.te_upper] - phi[blk][g.te_lower]
+                mu_new = phi[blk][g.te_upper] - phi[blk][g.te_lower]
+                w.mu[s] += st.circulation_relaxation * (mu_new - w.mu[s])
 
     # ---- wake velocities ---------------------------------------------------------------------
     def _blade_segments(self, s):

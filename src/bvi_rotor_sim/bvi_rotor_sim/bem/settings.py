@@ -19,6 +19,8 @@ class BemSettings:
     free_wake: bool = True
     max_iterations: int = 12
     wake_relaxation: float = 0.5
+    circulation_relaxation: float = 0.5  # under-relaxation of the trailing-edge jumps per sweep
+    bem_sweeps: int = 3  # BEM sweeps (cheap: factorised systems) per wake relaxation
     tolerance: float = 2e-3  # relative change of the induced field and of the wake geometry
     # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age.
     wake_velocity_stride: int = 2
@@ -43,7 +45,9 @@ class BemSettings:
                   ("n_spirals", self.n_spirals >= 1, ">= 1"),
                   ("core_radius_chords", 0.0 < self.core_radius_chords < 1.0, "in (0, 1)"),
                   ("max_iterations", self.max_iterations >= 1, ">= 1"),
+                  ("bem_sweeps", self.bem_sweeps >= 1, ">= 1"),
                   ("wake_relaxation", 0.0 < self.wake_relaxation <= 1.0, "in (0, 1]"),
+                  ("circulation_relaxation", 0.0 < self.circulation_relaxation <= 1.0, "in (0, 1]"),
                   ("tolerance", self.tolerance > 0.0, "> 0"),
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
                   ("far_factor", self.far_factor >= 2.0, ">= 2")]

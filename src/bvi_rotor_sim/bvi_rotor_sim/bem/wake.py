@@ -32,12 +32,27 @@ class PeriodicWake:
         self.markers = np.zeros((self.n, self.n_rings + 1, self.ns + 1, 3))
         self.mu = np.zeros((self.n, self.ns))  # trailing-edge potential jump of blade 1
 
-    def prescribe(self, geometry, v_down_m_s):
-        """Undistorted wake: shed points convected by free stream + uniform momentum inflow."""
-        j = np.arange(self.n_rings + 1)
-        src = (np.arange(self.n)[:, None] - j[None, :]) % self.n
-        vel = self.v_inf + np.array([0.0, 0.0, -v_down_m_s])
-        self.markers = geometry.te_m[src] + (j * self.dt_s)[None, :, None, None] * vel
+    def prescribe(self, geometry, v_down_m_s, radius_m, omega_rad_s):
+        """Undistorted start: free stream + Drees (1949) linear inflow over the disk.
+
+        v = v0 (1 + kx (r/R) cos psi + ky (r/R) sin psi), kx = 4/3 (1 - cos X - 1.8 mu^2)/sin X,
+        ky = -2 mu, X the wake skew angle; outside the disk the value at its edge.
+        """
+        mu = np.hypot(self.v_inf[0], self.v_inf[1]) / (omega_rad_s * radius_m)
+        lam = (v_down_m_s - self.v_inf[2]) / (omega_rad_s * radius_m)
+        chi = np.arctan2(mu, abs(lam))
+        kx = 4.0 / 3.0 * (1 - np.cos(chi) - 1.8 * mu ** 2) / np.sin(chi) if mu > 0 else 0.0
+        ky = -2.0 * mu
+        src = (np.arange(self.n)[:, None] - np.arange(self.n_rings + 1)[None, :]) % self.n
+        m = geometry.te_m[src].copy()  # (N, J+1, Ns+1, 3) at shed time
+        pos = geometry.te_m.copy()
+        for j in range(1, self.n_rings + 1):
+            rr = np.minimum(np.hypot(pos[..., 0], pos[..., 1]) / radius_m, 1.0)
+            ps = np.arctan2(pos[..., 1], pos[..., 0])
+            v = v_down_m_s * (1.0 + kx * rr * np.cos(ps) + ky * rr * np.sin(ps))
+            pos = np.roll(pos, 1, axis=0) + self.dt_s * (self.v_inf - np.array([0.0, 0.0, 1.0]) * v[..., None])
+            m[:, j] = pos
+        self.markers = m
         return self
 
     def attach(self, geometry):

@@ -1,0 +1,75 @@
+"""Periodic rotor BEM on the coarse preset: mesh, FreeWakeInflow API, Bernoulli vs Kutta-Joukowski."""
+import numpy as np
+import pytest
+
+from bvi_rotor_sim.bem.free_wake import FreeWakeInflow, sectional_loads
+from bvi_rotor_sim.bem.geometry import BladeGeometry
+from bvi_rotor_sim.bem.panels import PanelSet
+from bvi_rotor_sim.bem.rigid import rigid_kinematics
+from bvi_rotor_sim.bem.settings import BemRotor, BemSettings
+
+HOVER = BemRotor(4, 2.0, 0.121, 0.44, 109.12, (0.0, 0.0, 0.0), 1.2055, 341.7)
+
+
+def _kin(rotor, n, **kw):
+    base = dict(collective_rad=np.radians(6.0), twist_rad=np.radians(-8.0), precone_rad=np.radians(2.5),
+                thrust_n=3300.0)
+    base.update(kw)
+    return rigid_kinematics(rotor, n, **base)
+
+
+def test_blade_mesh_closed_and_outward():
+    st = BemSettings.coarse()
+    g = BladeGeometry(_kin(HOVER, st.n_azimuth), HOVER, st)
+    for s in (0, 17):
+        pan = PanelSet(np.concatenate([g.body[s], g.caps[s]]))
+        closure = np.abs((pan.normal * pan.area[:, None]).sum(0)).max()
+        assert closure < 1e-9  # closed surface: sum of vector areas (m^2) vanishes
+        volume = (pan.centroid * pan.normal * pan.area[:, None]).sum() / 3.0  # > 0 iff outward
+        chord_area = HOVER.chord_m * (HOVER.radius_m - HOVER.root_cutout_m)
+        assert volume == pytest.approx(0.0825 * HOVER.chord_m * chord_area, rel=0.1)  # 12 % thick section
+
+
+def test_bad_settings_named():
+    with pytest.raises(ValueError, match="n_azimuth"):
+        BemSettings(n_azimuth=90).validate(4)
+
+
+@pytest.fixture(scope="module")
+def hover_prescribed():
+    st = BemSettings.coarse(free_wake=False, max_iterations=12)
+    fw = FreeWakeInflow(HOVER, st, psi_rad=2 * np.pi * np.arange(36) / 36,
+                        r_m=np.linspace(0.5, 1.95, 12), thrust_n=3300.0)
+    kin = _kin(HOVER, 36)  # a different azimuth grid than the BEM's 72 steps
+    before = fw.induced_velocity_m_s()
+    change = fw.update(kin)
+    return fw, kin, before, change
+
+
+def test_inflow_model_api(hover_prescribed):
+    fw, kin, before, change = hover_prescribed
+    assert before.shape == (36, 12, 3)
+    field = fw.induced_velocity_m_s()
+    assert field.shape == (kin.n_azimuth, kin.n_radial, 3)
+    assert np.isfinite(change) and change > 0
+    assert field[..., 2].mean() < 0  # downwash
+    # history decreasing: the prescribed-wake periodic iteration converges
+    d = [h["d_mu"] for h in fw.history]
+    assert d[-1] < 0.1 * d[1]
+
+
+def test_surface_pressure_and_kutta_joukowski(hover_prescribed):
+    """Hover (steady): Bernoulli strip lift vs rho V Gamma with Gamma the trailing-edge jump.
+
+    Measured on this mesh (6+6 chordwise): agreement within 6 % on the mid-span strips.
+    """
+    fw, kin, _, _ = hover_prescribed
+    sp = fw.surface_pressure(kin)
+    st = fw.settings
+    assert sp.pressure_pa.shape == (st.n_azimuth, 2 * st.n_chordwise_per_side * st.n_spanwise)
+    np.testing.assert_allclose(np.linalg.norm(sp.panel_normal, axis=-1), 1.0, atol=1e-12)
+    r, fn, _ = sectional_loads(sp, fw.geometry, HOVER)
+    gamma = np.abs(fw.wake.mu).mean(0)
+    kj = HOVER.density_kg_m3 * HOVER.omega_rad_s * r * gamma
+    mid = slice(2, 6)
+    np.testing.assert_allclose(fn.mean(0)[mid], kj[mid], rtol=0.1)
