@@ -230,3 +230,25 @@ def test_time_marching_one_revolution_returns_to_the_harmonic_balance_state(case
     out = solve_ivp(rhs, (0.0, 2 * np.pi / small.omega_rad_s), y0, method="DOP853", rtol=1e-8, atol=1e-10)
     assert out.success
     assert np.abs(out.y[:, -1] - y0).max() < 1e-6 * np.abs(y0).max()
+
+
+def test_trim_failure_is_reported_with_history(case):
+    s = solve_rotor(case.replace(trim_max_iterations=1, max_inflow_iterations=1), "torsion_only")
+    assert not s.converged
+    assert "trim: residual" in s.message and len(s.trim_history) == 2
+    assert abs(s.trim_history[0]["residual"][0]) > 100.0  # the history starts at the initial controls
+
+
+def test_nose_up_torque_twists_the_blade_nose_up(solutions, case):
+    base = solutions["full"]
+    fixed = case.replace(trim_enabled=False, initial_controls_deg=tuple(np.rad2deg(base.trim_controls_rad)))
+    frozen = base.state["induced_velocity_m_s"]
+    s0 = solve_rotor(fixed, "full", inflow=FrozenInflow(frozen), initial=base)
+    s1 = solve_rotor(fixed, "full", torque_nm=np.full((2, case.n_azimuth), 10.0), inflow=FrozenInflow(frozen),
+                     initial=base)
+    dtip = s1.tip_torsion_rad - s0.tip_torsion_rad
+    assert np.all(dtip > 0)
+    # order of magnitude: static twist of a cantilever GJ under 20 N m, at least a fraction of it
+    static = 10.0 * (1.5 - case.clamp_radius_m + 1.8 - case.clamp_radius_m) / case.torsion_stiffness_n_m2
+    assert 0.2 * static < dtip.mean() < 1.5 * static
+    assert np.allclose(s1.tip_torsion_rad, s1.torsion_rad[:, -1], atol=0.1 * np.abs(s1.tip_torsion_rad).max())

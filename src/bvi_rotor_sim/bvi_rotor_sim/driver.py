@@ -45,9 +45,9 @@ def _plots(sol, case, out):
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(psi_deg, np.rad2deg(sol.torsion_rad[:, -1]))
+    ax.plot(psi_deg, np.rad2deg(sol.tip_torsion_rad))
     ax.set_xlabel("azimuth [deg]")
-    ax.set_ylabel("elastic tip torsion [deg]")
+    ax.set_ylabel("elastic torsion at r = R [deg]")
     fig.tight_layout()
     fig.savefig(out / "tip_torsion.png", dpi=120)
     plt.close(fig)
@@ -77,7 +77,7 @@ def run(case_path, model, out, inflow_name="uniform", plots=True, fan_plot=True)
         sol.surface.save_npz(out / "surface_pressure.npz")
     info = rotor_info_fields(case)
     (out / "rotor_info.json").write_text(json.dumps(info, indent=1))
-    tip = np.rad2deg(sol.torsion_rad[:, -1])
+    tip = np.rad2deg(sol.tip_torsion_rad)
     summary = {
         "case": case.name, "case_file": case.source, "model": model, "inflow": inflow_name,
         "converged": sol.converged, "thrust_n": sol.thrust_n,
@@ -91,6 +91,7 @@ def run(case_path, model, out, inflow_name="uniform", plots=True, fan_plot=True)
                                               sol.hub_loads_nbrev_amplitude.tolist())),
         "tip_torsion_deg": {"min": float(tip.min()), "max": float(tip.max())},
         "natural_frequency_hz": dict(zip(info["mode_name"], info["natural_frequency_hz"])),
+        "message": sol.message,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if plots:
@@ -119,6 +120,8 @@ def main(argv=None) -> int:
     print(f"{summary['case']} ({args.model}, {args.inflow} inflow): thrust {sol.thrust_n:.2f} N, controls "
           f"{np.round(summary['trim_controls_deg'], 4).tolist()} deg, periodicity residual {sol.residual:.2e}, "
           f"converged {sol.converged}, {sol.solve_wall_s:.2f} s -> {args.out}")
+    if not sol.converged:
+        print(f"NOT CONVERGED: {sol.message}", file=sys.stderr)
     return 0 if sol.converged else 1
 
 

@@ -49,6 +49,8 @@ class RotorSolution:
     cn: Optional[np.ndarray] = None  # (N_psi, N_r)
     cm: Optional[np.ndarray] = None  # (N_psi, N_r) quarter-chord moment coefficient
     trim_residual: Optional[np.ndarray] = None  # (3,) [thrust - target (N), Mx (N m), My (N m)]
+    tip_torsion_rad: Optional[np.ndarray] = None  # (N_psi,) elastic torsion at r = R
+    message: str = ""  # what did not converge, with its residual history (empty when converged)
     trim_history: list = field(default_factory=list)
     inflow_history: list = field(default_factory=list)
     periodic_history: list = field(default_factory=list)
@@ -183,6 +185,17 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     loads = out["loads"]
     d = prob.blade.st.dofs
     converged = bool(prob.converged and inflow_ok and (trim_ok or not case.trim_enabled))
+    problems = []
+    if not prob.converged:
+        problems.append(f"periodic response: relative residual {prob.residual:.3e} >= {case.periodic_tolerance:.1e} "
+                        f"after {len(prob.periodic_history[-1])} Newton steps, history {prob.periodic_history[-1]}")
+    if case.trim_enabled and not trim_ok:
+        hist = [np.round(h["residual"], 4).tolist() for h in trim_history if h["inflow_iteration"] == outer]
+        problems.append(f"trim: residual [thrust N, Mx N m, My N m] history {hist} (tolerances "
+                        f"{case.trim_thrust_tolerance_n} N, {case.trim_moment_tolerance_nm} N m)")
+    if not inflow_ok:
+        problems.append(f"inflow coupling: relative change history {inflow_history} (tolerance {case.inflow_tolerance})")
+    tip_shape = prob.blade.st.torsion_shape_at_radius([case.radius_m])[:, 0]
     return RotorSolution(
         model=model, azimuth_rad=prob.blade.psi.copy(), radius_m=prob.blade.r_a.copy(), cn_m2=loads.cn_m2,
         torsion_rad=out["phi"], flap_m=out["w"], lag_m=out["v"], torsion_modal=prob.q[:, d.torsion].copy(),
@@ -190,7 +203,8 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         trim_controls_rad=np.array(controls), residual=float(prob.residual), trim_residual_n=float(trim_res[0]),
         converged=converged, solve_wall_s=time.perf_counter() - t0, kinematics=kin, surface=surface,
         n_azimuth=case.n_azimuth, n_radial=case.n_radial, n_torsion_modes=d.n_torsion, cn=loads.cn, cm=loads.cm,
-        trim_residual=trim_res, trim_history=trim_history, inflow_history=inflow_history,
+        trim_residual=trim_res, tip_torsion_rad=prob.q[:, d.torsion] @ tip_shape, message="; ".join(problems),
+        trim_history=trim_history, inflow_history=inflow_history,
         periodic_history=prob.periodic_history,
         state={"q": prob.q.copy(), "induced_velocity_m_s": prob.blade.induced_hub.copy(), "case_name": case.name,
                "trim_converged": trim_ok, "inflow_converged": inflow_ok})
