@@ -1,0 +1,86 @@
+"""BEM / free-wake benchmark: kernel throughput (fast vs textbook, side by side) and solve times."""
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "bvi_rotor_sim"))
+
+from bvi_rotor_sim.bem.biot_savart import SegmentSet, induced_velocity_textbook  # noqa: E402
+from bvi_rotor_sim.bem.free_wake import FreeWakeInflow  # noqa: E402
+from bvi_rotor_sim.bem.rigid import rigid_kinematics  # noqa: E402
+from bvi_rotor_sim.bem.settings import BemRotor, BemSettings  # noqa: E402
+
+# HART II-like descent (case values: mu 0.15, shaft tilt -5.4 deg -> air from below).
+ROTOR = BemRotor(4, 2.0, 0.121, 0.44, 109.12, (32.736, 0.0, 3.0945), 1.2055, 341.7)
+
+
+def _kin(n):
+    return rigid_kinematics(ROTOR, n, collective_rad=np.radians(4.5), cyclic_cos_rad=np.radians(1.5),
+                            cyclic_sin_rad=np.radians(-1.5), twist_rad=np.radians(-8.0),
+                            precone_rad=np.radians(2.5), thrust_n=3300.0)
+
+
+def _median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _peak_rss_gib():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+
+
+def run(quick: bool = True):
+    rows = []
+    # A real wake: the coarse prescribed-wake descent solution's far-wake segments and markers.
+    fw = FreeWakeInflow(ROTOR, BemSettings.coarse(free_wake=False, max_iterations=6))
+    t0 = time.perf_counter()
+    fw.update(_kin(72))
+    t_coarse = time.perf_counter() - t0
+    w = fw.wake
+    parts = [w.segments(s) for s in range(0, 72, 18)]
+    a, b, g = (np.concatenate(x) for x in zip(*parts))
+    reps = 2 if quick else 3
+    tgt = w.markers[0].reshape(-1, 3)
+    k = max(1, (4000 if quick else 20000) // tgt.shape[0])
+    tgt = np.concatenate([w.markers[i].reshape(-1, 3) for i in range(0, 72, 72 // min(k, 72))])
+    seg = SegmentSet(a, b, g, fw.core_m)
+    induced_velocity_textbook(tgt[:4], a, b, g, fw.core_m)
+    seg.velocity(tgt[:4])
+    evals = tgt.shape[0] * a.shape[0]
+    t_ref = _median_time(lambda: induced_velocity_textbook(tgt, a, b, g, fw.core_m), reps)
+    t_fast = _median_time(lambda: seg.velocity(tgt), reps)
+    ref = induced_velocity_textbook(tgt, a, b, g, fw.core_m)
+    err = np.abs(seg.velocity(tgt) - ref).max() / np.abs(ref).max()
+    rows += [
+        dict(name="biot_savart_textbook_f64", value=evals / t_ref / 1e9, unit="G eval/s",
+             note=f"numba parallel, (n,3) float64; {tgt.shape[0]} pts x {a.shape[0]} segs"),
+        dict(name="biot_savart_fast_f32soa", value=evals / t_fast / 1e9, unit="G eval/s",
+             note="float32 SoA, fastmath, float32 block sums of 512 + float64 total"),
+        dict(name="biot_savart_speedup", value=t_ref / t_fast, unit="x", note="same run, side by side"),
+        dict(name="biot_savart_fast_rel_error", value=err, unit="-", note="max |dv| / max |v| on a real wake"),
+        dict(name="coarse_prescribed_wake_solve", value=t_coarse, unit="s",
+             note=f"6+6 x 8, 72 steps, 1 spiral, {len(fw.history)} iterations, d_mu {fw.history[-1]['d_mu']:.1e}"),
+    ]
+    if not quick:
+        st = BemSettings(max_iterations=1)
+        fw = FreeWakeInflow(ROTOR, st)
+        t0 = time.perf_counter()
+        fw.update(_kin(st.n_azimuth))
+        t_full = time.perf_counter() - t0
+        rows += [dict(name="default_free_wake_first_iteration", value=t_full, unit="s",
+                      note="15+15 x 18, 180 steps, 2 spirals: system build + 3 BEM sweeps + 1 wake relaxation"),
+                 dict(name="default_bem_peak_memory", value=_peak_rss_gib(), unit="GiB", note="peak RSS")]
+    return rows
+
+
+if __name__ == "__main__":
+    for row in run(quick="--full" not in sys.argv):
+        print(f"{row['name']:40s} {row['value']:12.4g} {row['unit']:10s} {row['note']}")
