@@ -22,13 +22,15 @@ def _solve(case, model, initial=None, torque=None):
 
 
 def _median_s(fn, repeats):
+    """Median wall and CPU (process) seconds; CPU time shows the cost when the 2 cores are shared."""
     fn()  # warm-up (imports, caches)
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, p = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - p)
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def _peak_mib(fn):
@@ -45,15 +47,17 @@ def run(quick: bool = False):
     rows = []
     for model, target in (("full", 10.0), ("torsion_only", 2.0)):
         sol = _solve(case, model)
-        wall = _median_s(lambda: _solve(case, model), repeats)
+        wall, cpu = _median_s(lambda: _solve(case, model), repeats)
         note = (f"{case.name}, N_psi {case.n_azimuth}, trimmed, uniform inflow, cold start; "
                 f"target < {target} s (default case); converged {sol.converged}, residual {sol.residual:.1e}")
         rows.append(dict(name=f"solve_rotor {model}", value=wall, unit="s", note=note))
+        rows.append(dict(name=f"solve_rotor {model} CPU time", value=cpu, unit="s",
+                         note="process time of the same solves (all threads)"))
         rows.append(dict(name=f"solve_rotor {model} peak memory", value=_peak_mib(lambda: _solve(case, model)),
                          unit="MiB", note="tracemalloc peak of Python/numpy allocations during one solve"))
         psi = sol.azimuth_rad
         torque = np.stack([5.0 * np.cos(24 * psi), 5.0 * np.sin(30 * psi)])
-        warm = _median_s(lambda: _solve(case, model, initial=sol, torque=torque), repeats)
+        warm = _median_s(lambda: _solve(case, model, initial=sol, torque=torque), repeats)[0]
         rows.append(dict(name=f"solve_rotor {model}, warm start after a torque change", value=warm, unit="s",
                          note="re-solve with a 24/30-per-rev torque law from the baseline (controller use)"))
     return rows

@@ -42,3 +42,24 @@ def test_cumulative_quadrature_exact_on_polynomials():
     f = 3 * x ** 5 - x ** 2 + 1
     assert np.allclose(cum @ f, 0.5 * x ** 6 - x ** 3 / 3 + x, rtol=1e-12)
     assert w @ f == pytest.approx(0.5 * 64 - 8 / 3 + 2, rel=1e-13)
+
+
+def test_uniform_rotating_lag_frequency_is_flap_minus_centrifugal_softening():
+    # equal EI in both planes: the in-plane equation differs only by -m Omega^2 v, so w_lag^2 = w_flap^2 - Omega^2
+    lam = 6.0
+    beam = _uniform_beam().replace(lag_stiffness_n_m2=1.0, n_lag_modes=6)
+    modes = natural_modes(beam, omega_rad_s=lam)
+    flap = [2 * np.pi * m.frequency_hz for m in modes if m.name.startswith("flap")]
+    lag = [2 * np.pi * m.frequency_hz for m in modes if m.name.startswith("lag")]
+    assert lag[0] == pytest.approx(np.sqrt(flap[0] ** 2 - lam ** 2), rel=1e-8)
+    assert lag[0] == pytest.approx(np.sqrt(7.3604 ** 2 - 36.0), rel=5e-3)
+
+
+def test_uniform_rotating_torsion_frequency_includes_propeller_moment():
+    # sin(pi x / 2L) is exact for a uniform fixed-free shaft: w^2 = (GJ / I)(pi / 2L)^2 + Omega^2 (zero pitch)
+    c = load_case().replace(twist_deg=0.0, precone_deg=0.0)
+    f = first_frequencies_hz(c)["torsion 1"] * 2 * np.pi
+    length = c.radius_m - c.clamp_radius_m
+    expect = np.sqrt(c.torsion_stiffness_n_m2 / c.torsional_inertia_kg_m * (np.pi / (2 * length)) ** 2
+                     + c.omega_rad_s ** 2)
+    assert f == pytest.approx(expect, rel=1e-6)

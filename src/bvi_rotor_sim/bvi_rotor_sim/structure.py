@@ -113,7 +113,7 @@ class BladeStructure:
         self.gj = np.full_like(self.xq, case.torsion_stiffness_n_m2)
         self.shapes_q = self.shapes_at(self.xq)
         self.twist_q = self.twist_rad(self.e + self.xq)
-        self.damping = np.zeros((self.dofs.n, self.dofs.n))
+        self.damping = np.zeros((self.dofs.n, self.dofs.n))  # undamped while the modes are computed
         self.damping = self._modal_damping(case.structural_damping_ratio)
 
     def twist_rad(self, r_m):
@@ -192,10 +192,9 @@ class BladeStructure:
         g = (wq * f_r) @ self.cum  # adjoint of the foreshortening integral
         d = self.dofs
         s = self.shapes_q
-        k1 = w1_2 = f["w2"]
-        v_2 = f["v2"]
-        kap1 = w1_2 * cth - v_2 * sth
-        kap2 = w1_2 * sth + v_2 * cth
+        w_2, v_2 = f["w2"], f["v2"]
+        kap1 = w_2 * cth - v_2 * sth  # curvature about the chord (flapwise principal axis)
+        kap2 = w_2 * sth + v_2 * cth  # curvature about the section normal (chordwise)
         e1k, e2k = self.ei_flap * kap1, self.ei_lag * kap2
         res = np.empty(q.shape[:-1] + (d.n,))
         wf0, wf1, wf2 = s["wf"]
@@ -209,7 +208,6 @@ class BladeStructure:
         res[..., d.torsion] = ((wq * self.gj * f["phi1"]) @ p1.T
                                + (wq * (self.ei_lag - self.ei_flap) * kap1 * kap2) @ p0.T
                                - (wq * (eg * f_n + m_rot)) @ p0.T)
-        del k1
         res += qd @ self.damping.T
         inertial = {"pos": np.stack([x_, y_, z_], -1), "force": np.stack([fx, fy, fz], -1),
                     "moment_span": m_rot}
