@@ -16,7 +16,7 @@ for _pkg in ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller"):
 import numba  # noqa: E402
 
 from bvi_acoustics.evaluate import evaluate  # noqa: E402
-from bvi_acoustics.f1a import DEFAULT_UPSAMPLE, compute_pressure, radiate  # noqa: E402
+from bvi_acoustics.f1a import compute_pressure, default_upsample, radiate  # noqa: E402
 from bvi_acoustics.observers import load_microphones, load_plane  # noqa: E402
 from bvi_acoustics.synthetic import synthetic_source  # noqa: E402
 
@@ -48,7 +48,7 @@ def run(quick: bool = False):
     warnings.simplefilter("ignore", RuntimeWarning)
     rep = 3 if quick else 7
     src = synthetic_source(n_azimuth=180, n_chordwise=30, n_spanwise=18)
-    n_tau = DEFAULT_UPSAMPLE * src.n_azimuth
+    n_tau = default_upsample(src.n_azimuth, src.n_blades) * src.n_azimuth
     mic = load_microphones().position_m[:1]
     plane = load_plane("hart2", freestream_velocity_m_s=src.freestream_velocity_m_s)
     kin = src.kinematics(n_tau)

@@ -83,3 +83,19 @@ def test_evaluate_and_resolution_claim_for_bvispl():
     assert np.max(np.abs(res.oaspl_db - fine.oaspl_db)) < 0.01
     with pytest.warns(RuntimeWarning, match="resolves BPF harmonics up to 11"):
         evaluate(src, upsample=1, n_samples=180)
+
+
+def test_non_smooth_geometry_is_flagged():
+    """Positions linearly interpolated between coarse azimuth steps (the chord cuts the circle)
+    carry high harmonics whose spectral derivatives would make spurious thickness noise."""
+    src = synthetic_source(n_azimuth=72, n_chordwise=8, n_spanwise=4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        src.kinematics(288)  # smooth: silent
+    c = src.panel_centroid_m.copy()
+    c[1::2] = 0.5 * (c[0::2] + np.roll(c[0::2], -1, axis=0))  # odd steps: linear between even steps
+    rough = AcousticSource.from_arrays(src.azimuth_rad, 8, 4, c, src.panel_normal, src.panel_area_m2, src.pressure_pa,
+                                       4, src.omega_rad_s, src.freestream_velocity_m_s, src.speed_of_sound_m_s,
+                                       src.density_kg_m3)
+    with pytest.warns(RuntimeWarning, match="non-smooth kinematics"):
+        rough.kinematics(288)

@@ -4,7 +4,7 @@ from typing import Optional
 
 import numpy as np
 
-from .f1a import DEFAULT_UPSAMPLE, PressureSignals, compute_pressure
+from .f1a import PressureSignals, compute_pressure
 from .maps import NoiseMap, levels, noise_map
 from .observers import Microphones, load_microphones, load_plane
 from .spectra import controller_outputs
@@ -37,8 +37,7 @@ def evaluate(source, microphones: Optional[Microphones] = None, plane=None, n_sa
         plane = load_plane(plane, freestream_velocity_m_s=source.freestream_velocity_m_s)
     n_m = len(mics.names)
     obs = mics.position_m if plane is None else np.vstack([mics.position_m, plane.points_m()])
-    up = DEFAULT_UPSAMPLE if upsample is None else int(upsample)
-    sig = compute_pressure(source, obs, n_samples=n_samples, upsample=up, loading=loading)
+    sig = compute_pressure(source, obs, n_samples=n_samples, upsample=upsample, loading=loading)
     mic_sig = PressureSignals(sig.t_s, sig.thickness_pa[:n_m], sig.loading_pa[:n_m], sig.sample_rate_hz,
                               sig.max_resolved_harmonic, sig.source_bandwidth_harmonic, sig.n_tau)
     h_max = sig.max_resolved_harmonic

@@ -11,7 +11,6 @@ from .compact import compact_kinematics
 from .source import SourceError, SourceKinematics
 
 BVISPL_LAST_HARMONIC = 40
-DEFAULT_UPSAMPLE = 4  # source-time samples per azimuth step (see max_resolved_harmonic)
 SAMPLES_PER_PERIOD = 4  # samples per period a harmonic needs on both grids to count as resolved
 
 
@@ -173,6 +172,13 @@ def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_so
                            float(dt), int(n_s), int(n_chunks))
 
 
+def default_upsample(n_azimuth, n_blades):
+    """Smallest factor (>= 2) giving SAMPLES_PER_PERIOD samples per period at BPF harmonic 45
+    (BVISPL's 40 plus margin): 4 at 180 steps x 4 blades, 10 at 72 steps."""
+    n_target = SAMPLES_PER_PERIOD * n_blades * (BVISPL_LAST_HARMONIC + 5)
+    return max(2, -(-n_target // n_azimuth))
+
+
 def max_resolved_harmonic(n_tau, n_samples, n_blades):
     """Highest BPF harmonic with >= SAMPLES_PER_PERIOD samples per period on both time grids."""
     return int(min(n_tau, n_samples) // (SAMPLES_PER_PERIOD * n_blades))
@@ -191,14 +197,15 @@ def compute_pressure(source, observers_m, n_samples=None, upsample=None, loading
     """F1A thickness and loading over one revolution at observers fixed to the hub (hub axes, m).
 
     Source time: upsample x N_psi samples per revolution (periodic Fourier interpolation of the
-    source data, default 4x); n_samples reception samples per revolution (default = n_tau).
+    source data; default_upsample: 4x at 180 steps x 4 blades); n_samples reception samples per
+    revolution (default = n_tau).
     loading: "surface" (panels) or "compact" (one chordwise-compact force per spanwise strip).
     kinematics: a precomputed source.kinematics(n_tau) to reuse (mic and plane of one source).
     Warns when fewer than 40 BPF harmonics are resolved (BVISPL needs 6-40).
     """
     if loading not in ("surface", "compact"):
         raise SourceError(f"loading='{loading}': must be 'surface' or 'compact'")
-    upsample = DEFAULT_UPSAMPLE if upsample is None else int(upsample)
+    upsample = default_upsample(source.n_azimuth, source.n_blades) if upsample is None else int(upsample)
     if upsample < 1:
         raise SourceError(f"upsample={upsample}: must be >= 1")
     n_tau = upsample * source.n_azimuth

@@ -1,5 +1,6 @@
 """Acoustic source: blade 1's surface panels over one periodic revolution (SurfacePressure + RotorInfo)."""
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -99,6 +100,19 @@ def _to_f1a_channels(d, area, u, c0, rho0):
 
 
 _WORKSPACE = {}
+ROUGH_GEOMETRY_FRACTION = 2.5e-4  # of the largest panel radius (0.5 mm at R = 2 m)
+
+
+def _check_smooth(pos_coef, n_psi, centroid_m):
+    """Warn when panel positions carry harmonics above N_psi/4 per rev (e.g. kinematics resampled
+    linearly between azimuth grids): their spectral derivatives give spurious thickness noise."""
+    hi = pos_coef[..., n_psi // 4 + 1:]
+    amp_m = np.sqrt(np.max(np.sum(np.abs(2.0 * hi / n_psi) ** 2, axis=(-1, -2)))) if hi.size else 0.0
+    ref_m = np.max(np.linalg.norm(centroid_m[0], axis=-1))
+    if amp_m > ROUGH_GEOMETRY_FRACTION * ref_m:
+        warnings.warn(f"panel_centroid_m: position content above {n_psi // 4}/rev is {amp_m * 1e3:.2f} mm "
+                      f"(> {ROUGH_GEOMETRY_FRACTION:g} x {ref_m:.3g} m): non-smooth kinematics in the input? "
+                      f"thickness noise will be wrong", RuntimeWarning, stacklevel=3)
 
 
 def _spectrum_workspace(shape, n_k):
@@ -238,6 +252,7 @@ class AcousticSource:
                               f"n_blades={self.n_blades}")
         base = np.concatenate([self.panel_centroid_m, self.panel_normal, self.pressure_pa[..., None]], axis=2)
         coef = scipy.fft.rfft(np.ascontiguousarray(np.transpose(base, (1, 2, 0))), axis=-1)  # (N_p, 7, K)
+        _check_smooth(coef[:, 0:3], n_psi, self.panel_centroid_m)
         coef *= n_tau / n_psi  # irfft normalisation of the longer grid
         n_k = coef.shape[-1]
         k = 1j * self.omega_rad_s * np.arange(n_k)
