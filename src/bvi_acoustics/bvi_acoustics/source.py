@@ -1,5 +1,6 @@
 """Acoustic source: blade 1's surface panels over one periodic revolution (SurfacePressure + RotorInfo)."""
 import json
+import threading
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -99,7 +100,7 @@ def _to_f1a_channels(d, area, u, c0, rho0):
             d[i, 16, j] = (pd * nz + p * ndz) * ds
 
 
-_WORKSPACE = {}
+_WORKSPACE = threading.local()  # per thread: safe under multi-threaded ROS executors
 ROUGH_GEOMETRY_FRACTION = 2.5e-4  # of the largest panel radius (0.5 mm at R = 2 m)
 
 
@@ -117,10 +118,9 @@ def _check_smooth(pos_coef, n_psi, centroid_m):
 
 def _spectrum_workspace(shape, n_k):
     """Reused zero-padded spectrum buffer (saves page faults per revolution); bins >= n_k are zero."""
-    buf = _WORKSPACE.get(shape)
-    if buf is None:
-        _WORKSPACE.clear()
-        buf = _WORKSPACE[shape] = np.zeros(shape, dtype=complex)
+    buf = getattr(_WORKSPACE, "buf", None)
+    if buf is None or buf.shape != shape:
+        buf = _WORKSPACE.buf = np.zeros(shape, dtype=complex)
     else:
         buf[..., n_k:] = 0.0  # irfft(overwrite_x=True) may have used the buffer as scratch
     return buf
