@@ -137,12 +137,15 @@ def _kinematics(case, blade, out, thrust):
 def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, progress=None) -> RotorSolution:
     """Trimmed periodic solution. torque_nm: (2, N_psi) ATR torques (N m, nose up) at
     case.actuator_radius_m vs the blade's own azimuth; inflow: an InflowModel (default
-    UniformInflow); initial: a previous RotorSolution (warm start); progress(dict) per trim iteration."""
+    UniformInflow); initial: a previous RotorSolution (warm start: state, controls, trim Jacobian);
+    progress(dict) per trim iteration: iteration, inflow_iteration, controls_rad, residual
+    ([thrust - target N, Mx N m, My N m]). Non-convergence: converged False + message, not an exception."""
     t0 = time.perf_counter()
     if model not in ("full", "torsion_only"):
         raise ValueError(f"model = {model!r}: allowed 'full' or 'torsion_only'")
-    q0, controls = None, case.initial_controls_rad
+    q0, controls, trim_jac = None, case.initial_controls_rad, None
     if initial is not None:
+        trim_jac = initial.state.get("trim_jacobian")
         q_init = initial.state.get("q")
         if initial.model == model and q_init is not None and q_init.shape[0] == case.n_azimuth:
             q0 = q_init
@@ -166,8 +169,9 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
                 if progress is not None:
                     progress(info)
             tr = trim_newton(prob.trim_residual, controls, case.trim_thrust_tolerance_n,
-                             case.trim_moment_tolerance_nm, case.trim_max_iterations, report)
+                             case.trim_moment_tolerance_nm, case.trim_max_iterations, report, jacobian=trim_jac)
             controls, trim_ok = tr.controls_rad, tr.converged
+            trim_jac = tr.jacobian if tr.jacobian is not None else trim_jac
         else:
             prob.solve(controls)
         out, hub = prob.outputs(controls)
@@ -207,4 +211,4 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         trim_history=trim_history, inflow_history=inflow_history,
         periodic_history=prob.periodic_history,
         state={"q": prob.q.copy(), "induced_velocity_m_s": prob.blade.induced_hub.copy(), "case_name": case.name,
-               "trim_converged": trim_ok, "inflow_converged": inflow_ok})
+               "trim_converged": trim_ok, "inflow_converged": inflow_ok, "trim_jacobian": trim_jac})
