@@ -50,3 +50,12 @@ def test_moving_monopole_doppler_frequency_and_amplitude(theta_deg):
     amp = np.max(np.abs(p[mid]))
     amp_theory = Q0 * w0 / (4 * np.pi * L_M * (1 - MACH * np.cos(th)) ** 2)
     assert abs(amp / amp_theory - 1) < 5e-3
+
+
+def test_short_emission_window_is_rejected():
+    n = 64
+    zero = np.zeros((1, n, 3))
+    q = np.ones((1, n))
+    kin = SourceKinematics.from_fields(zero, zero, zero, q, 0 * q, zero, zero, 1e-3)
+    with pytest.raises(ValueError, match="extend the emission window"):
+        radiate(kin, np.array([[100.0, 0, 0]]), np.zeros(3), C0, np.linspace(0.0, 0.05, 50), periodic=False)

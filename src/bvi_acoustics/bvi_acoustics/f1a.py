@@ -6,7 +6,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .retarded_time import retarded_delay
+from .retarded_time import retarded_delay, retarded_delay_np
 from .compact import compact_kinematics
 from .source import SourceError, SourceKinematics
 
@@ -146,7 +146,7 @@ def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_so
 
     medium_velocity_m_s: the air relative to the hub (U); observer_velocity_m_s: W (observer at rest
     in the air: W = U). periodic: kin spans one period of period_s and t_obs_s one period too;
-    else the emission samples must cover the retarded times of all t_obs_s (uncovered samples get 0).
+    else the emission samples must cover the retarded times of all t_obs_s (checked).
     Returns (thickness_pa, loading_pa), each (N_m, N_s).
     """
     obs = np.ascontiguousarray(np.atleast_2d(np.asarray(observers_m, dtype=float)))
@@ -167,6 +167,8 @@ def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_so
     if periodic:
         if period_s is None or not np.isclose(n_s * dt, period_s, rtol=1e-9):
             raise SourceError("periodic: t_obs_s must be N_s uniform samples of one period_s")
+    else:
+        _check_coverage(kin, obs, w, vmed, c0, t_obs)
     n_chunks = max(1, min(kin.data.shape[0], -(-2 * numba.get_num_threads() // obs.shape[0])))
     return _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic), float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
                            float(dt), int(n_s), int(n_chunks))
@@ -177,6 +179,19 @@ def default_upsample(n_azimuth, n_blades):
     (BVISPL's 40 plus margin): 4 at 180 steps x 4 blades, 10 at 72 steps."""
     n_target = SAMPLES_PER_PERIOD * n_blades * (BVISPL_LAST_HARMONIC + 5)
     return max(2, -(-n_target // n_azimuth))
+
+
+def _check_coverage(kin, obs, w, vmed, c0, t_obs):
+    """Non-periodic mode: the usable emission samples (1 .. J-3) must cover every reception time."""
+    reach = []
+    for j in (1, kin.n_samples - 2):
+        tau = kin.tau0_s + j * kin.dtau_s
+        d = obs[:, None, :] + w * tau - kin.data[None, :, 0:3, j]
+        reach.append(tau + retarded_delay_np(d, vmed, c0))
+    if np.max(reach[0]) > t_obs[0] or np.min(reach[1]) < t_obs[-1]:
+        raise SourceError(f"non-periodic radiate: emission samples reach the observers over "
+                          f"[{np.max(reach[0]):.6g}, {np.min(reach[1]):.6g}] s, not the requested "
+                          f"[{t_obs[0]:.6g}, {t_obs[-1]:.6g}] s; extend the emission window")
 
 
 def max_resolved_harmonic(n_tau, n_samples, n_blades):
