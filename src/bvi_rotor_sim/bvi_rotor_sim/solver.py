@@ -198,7 +198,8 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         problems.append(f"trim: residual [thrust N, Mx N m, My N m] history {hist} (tolerances "
                         f"{case.trim_thrust_tolerance_n} N, {case.trim_moment_tolerance_nm} N m)")
     if not inflow_ok:
-        problems.append(f"inflow coupling: relative change history {inflow_history} (tolerance {case.inflow_tolerance})")
+        problems.append(f"inflow coupling: relative change history {inflow_history} "
+                        f"(tolerance {case.inflow_tolerance})")
     tip_shape = prob.blade.st.torsion_shape_at_radius([case.radius_m])[:, 0]
     return RotorSolution(
         model=model, azimuth_rad=prob.blade.psi.copy(), radius_m=prob.blade.r_a.copy(), cn_m2=loads.cn_m2,
