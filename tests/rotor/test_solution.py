@@ -252,3 +252,11 @@ def test_nose_up_torque_twists_the_blade_nose_up(solutions, case):
     static = 10.0 * (1.5 - case.clamp_radius_m + 1.8 - case.clamp_radius_m) / case.torsion_stiffness_n_m2
     assert 0.2 * static < dtip.mean() < 1.5 * static
     assert np.allclose(s1.tip_torsion_rad, s1.torsion_rad[:, -1], atol=0.1 * np.abs(s1.tip_torsion_rad).max())
+
+
+def test_section_velocity_is_the_time_derivative_of_the_section_position(solutions, case):
+    k = solutions["full"].kinematics
+    b = AeroelasticBlade(case, "full")
+    assert case.elastic_axis_chord == 0.25  # quarter chord = reference point of the velocity
+    dpos = np.einsum("ij,jrk->irk", b.d1, k.section_position_m)
+    assert np.abs(dpos - k.section_velocity_m_s).max() < 1e-9 * case.tip_speed_m_s
