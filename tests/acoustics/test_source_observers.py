@@ -99,3 +99,11 @@ def test_non_smooth_geometry_is_flagged():
                                        src.density_kg_m3)
     with pytest.warns(RuntimeWarning, match="non-smooth kinematics"):
         rough.kinematics(288)
+
+
+def test_kinematics_workspace_reuse_leaves_no_stale_data():
+    a = synthetic_source(n_azimuth=72, n_chordwise=8, n_spanwise=4)
+    b = synthetic_source(n_azimuth=36, n_chordwise=8, n_spanwise=4, bvi=False)
+    first = a.kinematics(288).data.copy()
+    b.kinematics(288)  # same workspace shape, fewer bins written
+    assert np.array_equal(a.kinematics(288).data, first)

@@ -31,7 +31,7 @@ class PressureSignals:
         return self.thickness_pa + self.loading_pa
 
 
-@njit(cache=True, fastmath=True, inline="always")
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
     """F1A integrands x 4 pi of one source sample (Eq. 4-5, all terms incl. n-dot, M-dot);
     returns (reception time, thickness, loading). d: SourceKinematics.data."""
@@ -60,7 +60,7 @@ def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
     return tau + s, thick, loading
 
 
-@njit(parallel=True, cache=True, fastmath=True)
+@njit(parallel=True, cache=True, fastmath=True, error_model="numpy")
 def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, dt_obs, n_s, n_chunks):
     """Sum over source points of F1A contributions, each interpolated (cubic Lagrange in reception
     time) onto the uniform observer grid t_obs0 + i dt_obs; periodic: wrap source and observer time."""

@@ -3,7 +3,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, fastmath=True, inline="always")
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def retarded_delay(dx, dy, dz, vx, vy, vz, c0):
     """Delay s = t - tau > 0 of |D - V s| = c0 s (closed form, the positive root of
     s^2 (c0^2 - |V|^2) + 2 s D.V - |D|^2 = 0; notes/fwh-verification.md), D = x(tau) - y(tau) in

@@ -78,7 +78,7 @@ class SourceKinematics:
         return np.moveaxis(self.data[:, CH_MACH:CH_MACH + 3], 1, -1)
 
 
-@njit(parallel=True, cache=True, fastmath=True)
+@njit(parallel=True, cache=True, fastmath=True, error_model="numpy")
 def _to_f1a_channels(d, area, u, c0, rho0):
     """In place: [y, y', y'', n, n', p, p'] (hub-frame time derivatives) -> F1A channels."""
     n_p, _, n_j = d.shape
@@ -117,13 +117,12 @@ def _check_smooth(pos_coef, n_psi, centroid_m):
 
 
 def _spectrum_workspace(shape, n_k):
-    """Reused zero-padded spectrum buffer (saves page faults per revolution); bins >= n_k are zero."""
-    buf = getattr(_WORKSPACE, "buf", None)
-    if buf is None or buf.shape != shape:
-        buf = _WORKSPACE.buf = np.zeros(shape, dtype=complex)
-    else:
-        buf[..., n_k:] = 0.0  # irfft(overwrite_x=True) may have used the buffer as scratch
-    return buf
+    """Reused zero-padded spectrum buffer (no page faults per revolution): callers write bins < n_k
+    only, irfft does not modify its input, so bins >= n_k stay zero."""
+    key = (shape, n_k)
+    if getattr(_WORKSPACE, "key", None) != key:
+        _WORKSPACE.buf, _WORKSPACE.key = np.zeros(shape, dtype=complex), key
+    return _WORKSPACE.buf
 
 
 @dataclass
@@ -270,7 +269,7 @@ class AcousticSource:
         spec[:, 12:15, :n_k] = coef[:, 3:6] * k_odd
         spec[:, 15, :n_k] = coef[:, 6]
         spec[:, 16, :n_k] = coef[:, 6] * k_odd
-        data = scipy.fft.irfft(spec, n=n_tau, axis=-1, overwrite_x=True, workers=numba.get_num_threads())
+        data = scipy.fft.irfft(spec, n=n_tau, axis=-1, overwrite_x=False, workers=numba.get_num_threads())
         _to_f1a_channels(data, self.panel_area_m2, np.asarray(self.freestream_velocity_m_s, dtype=float),
                          self.speed_of_sound_m_s, self.density_kg_m3)
         return SourceKinematics(data, dtau_s=self.period_s / n_tau)
