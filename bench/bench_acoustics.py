@@ -45,7 +45,12 @@ def _median_cpu_s(fn, repeats):
 
 
 def run(quick: bool = False):
-    warnings.simplefilter("ignore", RuntimeWarning)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # none expected at the default resolution
+        return _run(quick)
+
+
+def _run(quick):
     rep = 3 if quick else 7
     src = synthetic_source(n_azimuth=180, n_chordwise=30, n_spanwise=18)
     n_tau = default_upsample(src.n_azimuth, src.n_blades) * src.n_azimuth
