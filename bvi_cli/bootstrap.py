@@ -184,6 +184,8 @@ def runtime_env(base=None) -> dict:
     env["PATH"] = f"{VENV / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["VIRTUAL_ENV"] = str(VENV)
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    # Several node processes share 2 cores: BLAS threads per process oversubscribe (measured 2-3x slower).
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")
     env["BVI_IN_ENV"] = "1"
     return env
 
