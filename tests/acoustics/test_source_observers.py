@@ -107,3 +107,10 @@ def test_kinematics_workspace_reuse_leaves_no_stale_data():
     first = a.kinematics(288).data.copy()
     b.kinematics(288)  # same workspace shape, fewer bins written
     assert np.array_equal(a.kinematics(288).data, first)
+
+
+def test_observer_on_the_source_is_rejected():
+    from bvi_acoustics.f1a import compute_pressure
+    src = synthetic_source(n_azimuth=36, n_chordwise=4, n_spanwise=2, hover=True)
+    with pytest.raises(SourceError, match="row 1 "):
+        compute_pressure(src, np.array([[0.0, 0.0, -2.0], src.panel_centroid_m[0, 0]]), upsample=4)

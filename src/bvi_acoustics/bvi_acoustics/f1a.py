@@ -170,8 +170,13 @@ def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_so
     else:
         _check_coverage(kin, obs, w, vmed, c0, t_obs)
     n_chunks = max(1, min(kin.data.shape[0], -(-2 * numba.get_num_threads() // obs.shape[0])))
-    return _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic), float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
+    thick, load = _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic), float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
                            float(dt), int(n_s), int(n_chunks))
+    bad = ~(np.isfinite(thick).all(axis=1) & np.isfinite(load).all(axis=1))
+    if np.any(bad):
+        raise SourceError(f"observers_m rows {np.nonzero(bad)[0].tolist()}: non-finite pressure (observer on "
+                          f"the source surface?)")
+    return thick, load
 
 
 def default_upsample(n_azimuth, n_blades):
@@ -192,6 +197,22 @@ def _check_coverage(kin, obs, w, vmed, c0, t_obs):
         raise SourceError(f"non-periodic radiate: emission samples reach the observers over "
                           f"[{np.max(reach[0]):.6g}, {np.min(reach[1]):.6g}] s, not the requested "
                           f"[{t_obs[0]:.6g}, {t_obs[-1]:.6g}] s; extend the emission window")
+
+
+def check_observer_clearance(source, observers_m):
+    """Raise if an observer lies within 2 panel sizes of any panel centroid at any azimuth step
+    (the panel point quadrature is invalid there); a bounding-box prefilter keeps this cheap."""
+    obs = np.atleast_2d(np.asarray(observers_m, dtype=float))
+    d_min = 2.0 * np.sqrt(np.max(source.panel_area_m2))
+    pos = source.panel_centroid_m
+    lo, hi = pos.min(axis=(0, 1)) - d_min, pos.max(axis=(0, 1)) + d_min
+    r_max = np.max(np.linalg.norm(pos[..., :2], axis=-1)) + d_min
+    near = np.nonzero(np.all((obs >= lo) & (obs <= hi), axis=1) & (np.linalg.norm(obs[:, :2], axis=1) <= r_max))[0]
+    for m in near:
+        dist = np.min(np.linalg.norm(pos - obs[m], axis=-1))
+        if dist < d_min:
+            raise SourceError(f"observers_m row {m} at {obs[m].tolist()}: {dist:.3g} m from a panel centroid "
+                              f"(< {d_min:.3g} m = 2 panel sizes): on or inside the blade surface")
 
 
 def max_resolved_harmonic(n_tau, n_samples, n_blades):
@@ -227,6 +248,7 @@ def compute_pressure(source, observers_m, n_samples=None, upsample=None, loading
     n_s = n_tau if n_samples is None else int(n_samples)
     if n_s < 4 or n_s % source.n_blades:
         raise SourceError(f"n_samples={n_s}: must be >= 4 and a multiple of n_blades={source.n_blades}")
+    check_observer_clearance(source, observers_m)
     period = source.period_s
     t_obs = np.arange(n_s) * (period / n_s)
     kin = kinematics if kinematics is not None else source.kinematics(n_tau)
