@@ -81,3 +81,18 @@ def test_window_spectrum_finds_the_window_harmonic():
     assert k[np.argmax(amp)] == 4
     assert amp[4] == pytest.approx(0.5, rel=1e-3)  # Hann coherent gain 1/2
     assert amp[3] == pytest.approx(0.25, rel=1e-3) and amp[6] < 1e-3
+
+
+def test_cn_m2_window_spectrum_on_a_synthetic_bvi_pulse():
+    """A 30/rev burst at 0.87 R inside the window, low harmonics elsewhere: the 5th window harmonic dominates."""
+    from bvi_atr_controller.harmonics import cn_m2_window_spectrum
+    psi = 2 * np.pi * np.arange(360) / 360
+    r = np.linspace(0.44, 2.0, 12)
+    burst = np.cos(30 * (psi - SPEC.start_rad))
+    cn = 0.08 + 0.02 * np.cos(psi)[:, None] + np.outer(burst, r / 2.0) * 0.01
+    out = cn_m2_window_spectrum(psi, r, cn, 0.87 * 2.0)
+    assert out["harmonics"][np.argmax(out["amplitude"])] == 5
+    assert out["amplitude"][5] == pytest.approx(0.5 * 0.01 * 0.87, rel=1e-3)
+    assert out["psi_window_deg"][0] == pytest.approx(260.0) and out["psi_window_deg"][-1] == pytest.approx(320.0)
+    with pytest.raises(HarmonicsError, match="outside the radial stations"):
+        cn_m2_window_spectrum(psi, r, cn, 2.5)

@@ -162,3 +162,23 @@ def window_spectrum(psi_rad, signal, spec: WindowSpec = WindowSpec(), n_harmonic
     coef = 2.0 * np.trapezoid(ker * ws, xs, axis=1)
     coef[0] /= 2.0
     return xs, ws, k, np.abs(coef)
+
+
+def cn_m2_window_spectrum(azimuth_rad, radius_m, cn_m2, station_m, spec: WindowSpec = WindowSpec(),
+                          min_harmonic: int = 7, n_harmonics: int = 10):
+    """Paper's Figs 3-5: Cn M^2 at one station (linear in r), its >= 7/rev content, Hann-windowed, window spectrum.
+
+    azimuth_rad (N_psi,) uniform over one revolution, radius_m (N_r,), cn_m2 (N_psi, N_r) (BladeState fields).
+    Returns dict(highpass (N_psi,), psi_window_deg, windowed, harmonics, amplitude).
+    """
+    r = np.asarray(radius_m, dtype=float)
+    c = np.asarray(cn_m2, dtype=float)
+    if c.shape != (np.size(azimuth_rad), r.size):
+        raise HarmonicsError(f"cn_m2 shape {c.shape}, expected ({np.size(azimuth_rad)}, {r.size})")
+    if not r[0] <= station_m <= r[-1]:
+        raise HarmonicsError(f"station_m={station_m}: outside the radial stations [{r[0]}, {r[-1]}] m")
+    sig = np.array([np.interp(station_m, r, row) for row in c])
+    hp = highpass_per_rev(sig, min_harmonic)
+    x, win, k, amp = window_spectrum(azimuth_rad, hp, spec, n_harmonics)
+    return {"highpass": hp, "psi_window_deg": spec.start_deg + x * np.rad2deg(spec.width_rad), "windowed": win,
+            "harmonics": k, "amplitude": amp}

@@ -49,7 +49,7 @@ def _default_inflow(case):
     except ImportError as exc:
         raise PlantError("bvi_rotor_sim.bem.free_wake.FreeWakeInflow is not available: no surface pressure "
                          "for the acoustics") from exc
-    return FreeWakeInflow(case)
+    return FreeWakeInflow.from_case(case)
 
 
 def _default_operator():
@@ -115,6 +115,11 @@ class RotorPlant:
         from bvi_rotor_sim.case import load_case
         return cls(load_case(case_path), cfg.model, cfg.window, z_harmonics=cfg.z_harmonics,
                    include_baseline_residual=cfg.include_baseline_residual, **kw)
+
+    @classmethod
+    def key_for(cls, case_path, cfg) -> str:
+        """The plant key of a case file and config without solving anything."""
+        return cls.from_case_file(case_path, cfg).key
 
     @property
     def baseline(self) -> Baseline:
