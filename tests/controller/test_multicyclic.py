@@ -141,3 +141,13 @@ def test_cost_increase_halves_the_step():
     assert r1.step_halved and r1.state == "halving" and "step halved" in r1.message
     assert np.allclose(r1.u_rad, 0.5 * u1)
     assert r1.step_compute_s > 0
+
+
+def test_reset_restarts_the_loop():
+    z0, t = plant()
+    c = Controller(t, 1.0, 1e4, limits=NO_LIMITS)
+    u1 = c.step(z0).u_rad
+    c.step(z0 + t @ u1)
+    c.reset()
+    assert c.step_index == 0 and np.all(c.u == 0)
+    assert np.allclose(c.step(z0).u_rad, u1)

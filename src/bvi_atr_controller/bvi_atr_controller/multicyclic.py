@@ -204,6 +204,14 @@ class Controller:
                             state="converged" if converged else "controlling", message="; ".join(msgs) or "ok",
                             limited=bool(lim_msg), du_norm_rad=du, cost_change_rel=float(dj_rel), gradient=t_matrix)
 
+    def reset(self, u0=None, gradient_model=None):
+        """Start again from u0 (default 0), optionally with a new gradient model (re-identified T)."""
+        if gradient_model is not None:
+            self.model = ConstantGradient(gradient_model) if isinstance(gradient_model, np.ndarray) else gradient_model
+        self.u = np.zeros(self.n_u) if u0 is None else check_u(u0, self.window).copy()
+        self.step_index, self._ref, self._halvings = 0, None, 0
+        self._torque = self._torque_of(self.u)
+
     @property
     def torque_nm(self):
         return self._torque

@@ -139,20 +139,19 @@ class RotorPlant:
         return self.baseline.inverse
 
     def evaluate(self, u_rad) -> PlantOutput:
+        """Rotor + acoustics for u; u = 0 is the uncontrolled baseline (no torque, the baseline solution reused)."""
         u = check_u(u_rad, self.window)
         base = self.baseline
-        if not np.any(u) and base.output is not None:
+        if not np.any(u):
+            if base.output is None:
+                z, bvispl, oaspl = self._outputs(base.solution)
+                base.output = PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl,
+                                          np.zeros((2, base.inverse.n_psi)), base.solution)
             return base.output
         torque = base.inverse.torque_nm(u)
-        if np.any(torque):
-            sol = self._solve(self.case, model=self.model, torque_nm=torque, initial=base.solution, **self._inflow())
-        else:
-            sol = base.solution
+        sol = self._solve(self.case, model=self.model, torque_nm=torque, initial=base.solution, **self._inflow())
         z, bvispl, oaspl = self._outputs(sol)
-        out = PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl, torque, sol)
-        if not np.any(u):
-            base.output = out
-        return out
+        return PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl, torque, sol)
 
     def __call__(self, u_rad):
         return self.evaluate(u_rad).z_db
