@@ -42,7 +42,8 @@ def formulation1(t_s, x_obs, traj, q_fn, load_fn, c0, order=2):
     dt = t_s[1] - t_s[0]
     thick = ddt_periodic(np.sum(q_fn(tau) / (r * one_m_mr), axis=1), dt, order)
     lr = np.einsum("tpk,tpk->tp", load_fn(tau), rhat)
-    loading = ddt_periodic(np.sum(lr / (r * one_m_mr), axis=1), dt, order) / c0 + np.sum(lr / (r ** 2 * one_m_mr), axis=1)
+    loading = (ddt_periodic(np.sum(lr / (r * one_m_mr), axis=1), dt, order) / c0
+               + np.sum(lr / (r ** 2 * one_m_mr), axis=1))
     return thick / (4 * np.pi), loading / (4 * np.pi)
 
 

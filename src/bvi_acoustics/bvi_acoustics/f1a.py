@@ -6,8 +6,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .retarded_time import retarded_delay, retarded_delay_np
 from .compact import compact_kinematics
+from .retarded_time import retarded_delay, retarded_delay_np
 from .source import SourceError, SourceKinematics
 
 BVISPL_LAST_HARMONIC = 40
@@ -34,7 +34,9 @@ class PressureSignals:
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
     """F1A integrands x 4 pi of one source sample (Eq. 4-5, all terms incl. n-dot, M-dot);
-    returns (reception time, thickness, loading). d: SourceKinematics.data."""
+    returns (reception time, thickness, loading). d: SourceKinematics.data. Eq. 5's first
+    numerator is printed "p n.r + p n-dot.r"; implemented as Farassat's dL/dtau . r =
+    (p-dot n + p n-dot) . r (a typo in the paper; Brentner & Farassat 1998 Eq. 7)."""
     dx = ox - d[p, 0, j]
     dy = oy - d[p, 1, j]
     dz = oz - d[p, 2, j]
@@ -170,8 +172,9 @@ def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_so
     else:
         _check_coverage(kin, obs, w, vmed, c0, t_obs)
     n_chunks = max(1, min(kin.data.shape[0], -(-2 * numba.get_num_threads() // obs.shape[0])))
-    thick, load = _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic), float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
-                           float(dt), int(n_s), int(n_chunks))
+    thick, load = _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic),
+                                  float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
+                                  float(dt), int(n_s), int(n_chunks))
     bad = ~(np.isfinite(thick).all(axis=1) & np.isfinite(load).all(axis=1))
     if np.any(bad):
         raise SourceError(f"observers_m rows {np.nonzero(bad)[0].tolist()}: non-finite pressure (observer on "
