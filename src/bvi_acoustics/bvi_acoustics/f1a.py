@@ -36,7 +36,7 @@ def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
     """F1A integrands x 4 pi of one source sample (Eq. 4-5, all terms incl. n-dot, M-dot);
     returns (reception time, thickness, loading). d: SourceKinematics.data. Eq. 5's first
     numerator is printed "p n.r + p n-dot.r"; implemented as Farassat's dL/dtau . r =
-    (p-dot n + p n-dot) . r (a typo in the paper; Brentner & Farassat 1998 Eq. 7)."""
+    (p-dot n + p n-dot) . r (a typo in the paper; Brentner & Farassat, AIAA J 36(8), 1998)."""
     dx = ox - d[p, 0, j]
     dy = oy - d[p, 1, j]
     dz = oz - d[p, 2, j]
