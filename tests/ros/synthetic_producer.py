@@ -1,6 +1,6 @@
 """Test-only producer: publishes every contract topic with synthetic, correctly shaped content.
 
-    python tests/ros/synthetic_producer.py N_REVOLUTIONS [PERIOD_S]
+    python tests/ros/synthetic_producer.py N_REVOLUTIONS [PERIOD_S] [FINAL_PAUSE_S]
 Used to exercise the recorder and the bag readers independently of the physics cores.
 """
 import sys
@@ -25,7 +25,10 @@ def main():
                 natural_frequency_hz=[20.8, 89.15], freestream_velocity_m_s=[-32.9, 0.0, 3.0],
                 speed_of_sound_m_s=341.7, density_kg_m3=1.2055, actuator_radius_m=[1.5, 1.8], n_azimuth=npsi)
     pubs["/rotor/info"].publish(stamp(info, 0.0))
-    time.sleep(1.5)  # discovery
+    end = time.time() + 30  # discovery: every publisher matched before the first revolution
+    while time.time() < end and min(p.get_subscription_count() for p in pubs.values()) < 1:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    time.sleep(0.3)
     period = 2 * np.pi / 109.12
     for rev in range(n_rev):
         t = rev * period
@@ -58,7 +61,8 @@ def main():
             control_step=step, u_rad=np.zeros(8), z_db=np.full(12, 70.0), cost=1.0 / (1 + step), state="controlling"), t))
         print(f"published revolution {rev}", flush=True)
         time.sleep(period_s)
-    time.sleep(1.0)
+    print("done publishing", flush=True)
+    time.sleep(float(sys.argv[3]) if len(sys.argv) > 3 else 1.0)
     node.destroy_node()
     rclpy.shutdown()
 

@@ -82,7 +82,9 @@ class Farm:
             now = time.monotonic()
             if now - last_refresh > 0.5:
                 self._refresh()
-                alive = set(discover_workers(self.node))
+                # a server that left the graph: our own client keeps the service *name* listed, so ask
+                # whether a server is still matched
+                alive = {w for w, client in self.clients.items() if client.service_is_ready()}
                 for worker in list(busy):
                     i, c, future, ts = busy[worker]
                     gone = worker not in alive
@@ -93,9 +95,6 @@ class Farm:
                         del busy[worker]
                         self._drop(worker)
                         queue.insert(0, (i, c))
-                for worker in list(self.clients):
-                    if worker not in alive and worker not in busy:
-                        self._drop(worker)
                 last_refresh = now
             for worker, client in list(self.clients.items()):
                 if not queue:
@@ -109,8 +108,9 @@ class Farm:
                 request = self.srv.Request(case_key=self.plant_key, case_index=i, model=self.model,
                                            u_rad=np.asarray(c.u_rad, dtype=float))
                 busy[worker] = (i, c, client.call_async(request), time.perf_counter())
-            if not busy and queue and not self.clients:
-                self.log("farm: no worker left; waiting for one")
+            if not busy and queue and not any(c.service_is_ready() for c in self.clients.values()):
+                self.log("farm: no worker ready; waiting for one")
+                self.min_workers = 1
                 self.wait_for_workers()
             self.spin(0.02)
             for worker in list(busy):
@@ -165,6 +165,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="database path stem (.npz + .json)")
     ap.add_argument("--min-workers", type=int, default=1)
     ap.add_argument("--wait-workers-s", type=float, default=120.0)
+    ap.add_argument("--case-timeout-s", type=float, default=1800.0,
+                    help="a case not answered within this time is retried on another worker")
     ap.add_argument("--serial", action="store_true")
     a = ap.parse_args(argv[1:])
     cfg = load_config(a.config)
@@ -184,7 +186,7 @@ def main(argv=None) -> int:
         executor.add_node(node)
         try:
             farm = Farm(node, lambda s: executor.spin_once(timeout_sec=s), key, cfg.model, a.min_workers,
-                        a.wait_workers_s, stop=stop_event())
+                        a.wait_workers_s, a.case_timeout_s, stop=stop_event())
             db = farm.run(cases, line, meta={"design": cfg.design.to_dict()})
             print(f"farm: cases per worker {farm.results_by_worker}", flush=True)
         except (FarmError, DatabaseError) as exc:

@@ -5,4 +5,5 @@ bvi_rotor_sim:
     model: torsion_only           # full | torsion_only
     revolution_period_s: 0.05     # wall-clock pause between revolution ticks
     max_revolutions: 0            # 0 = run until stopped
+    inflow: free_wake             # free_wake (BEM, gives the surface pressure) | uniform | drees
     publish_surface: true

@@ -1,0 +1,321 @@
+"""`bvi.py demo` / `bvi.py run`: the nodes and the recorder as separate processes on an isolated ROS
+domain, the closed loop (identification database, then control steps until converged or a step
+limit), a clean stop, and a summary table. The launcher itself is a small monitor node (progress,
+summary); it does no physics.
+"""
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .processes import ROOT, Child, isolated_env, node_command
+
+NODES = ("rotor", "acoustics", "controller", "recorder", "workers")
+COARSE_CASE = ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml"
+DEFAULT_CASE = ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml"
+PARAMS = {
+    "rotor": ROOT / "src/bvi_rotor_sim/config/bvi_rotor_sim.params.yaml",
+    "acoustics": ROOT / "src/bvi_acoustics/config/bvi_acoustics.params.yaml",
+    "controller": ROOT / "src/bvi_atr_controller/config/bvi_atr_controller.params.yaml",
+    "workers": ROOT / "src/bvi_atr_controller/config/bvi_worker.params.yaml",
+}
+# --quick: a smaller identification design (each input alone at +-0.2 deg, 2 combined cases) and a
+# coarser noise map; everything else as configured.
+QUICK_CONTROLLER_OVERRIDES = {"identification.amplitudes_deg": [0.2], "identification.n_combined": 2}
+
+
+def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog=f"bvi.py {prog}")
+    if need_config:
+        ap.add_argument("--config", required=True, help="rotor case YAML (any case)")
+    else:
+        ap.add_argument("--quick", action="store_true", help="coarse case (hart2_coarse.yaml) for CI, a few minutes")
+    ap.add_argument("--bag", help="bag directory (default bags/<timestamp>_<case>/)")
+    ap.add_argument("--no-bag", action="store_true", help="do not start the recorder")
+    ap.add_argument("--view", action="store_true", help="stream to rerun while running (view.py --live)")
+    ap.add_argument("--model", choices=("full", "torsion_only"), default="torsion_only")
+    ap.add_argument("--nodes", default=",".join(NODES),
+                    help=f"comma-separated subset of {','.join(NODES)} (others may run on another host)")
+    ap.add_argument("--workers", type=int, default=2, help="identification worker processes (default 2)")
+    ap.add_argument("--max-steps", type=int, default=0, help="control step limit (0 = controller config)")
+    ap.add_argument("--settling", type=int, default=1, help="settling revolutions after each command")
+    ap.add_argument("--noise-map-every", type=int, default=0, help="noise map every k revolutions (0 = default)")
+    ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
+    ap.add_argument("--controller-config", default="", help="controller YAML (default: the package's)")
+    ap.add_argument("--no-cache", action="store_true", help="regenerate the identification database")
+    ap.add_argument("--verbose", action="store_true", help="print every node's log lines")
+    return ap
+
+
+class Monitor:
+    """Subscribes to the loop's outputs for the progress lines and the summary."""
+
+    def __init__(self):
+        import rclpy
+        from .convert import message_class, topic_qos
+        self.node = rclpy.create_node("bvi_launch_monitor")
+        T = lambda n: message_class(f"bvi_msgs/msg/{n}")
+        sub = lambda t, n, cb: self.node.create_subscription(T(n), t, cb, topic_qos(t))
+        self.status, self.harmonics, self.maps, self.commands = [], [], [], []
+        self.revolution, self.control_step, self.info = -1, 0, None
+        sub("/atr/status", "ControlStatus", self.status.append)
+        sub("/acoustics/bpf_harmonics", "BpfHarmonics", self.harmonics.append)
+        sub("/acoustics/noise_map", "NoiseMap", self.maps.append)
+        sub("/atr/torque_command", "AtrCommand", self.commands.append)
+        sub("/rotor/blade_state", "BladeState", self._on_state)
+        sub("/rotor/info", "RotorInfo", lambda m: setattr(self, "info", m))
+
+    def _on_state(self, msg):
+        self.revolution, self.control_step = msg.revolution, msg.control_step
+
+
+def _fmt_s(s: float) -> str:
+    return f"{int(s // 60)}:{s % 60:04.1f}" if s >= 60 else f"{s:.1f} s"
+
+
+def launch(args, case_file: Path, quick: bool) -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from .processes import stop_event
+    from .recorder import default_bag_dir
+    nodes = [n.strip() for n in args.nodes.split(",") if n.strip()]
+    unknown = [n for n in nodes if n not in NODES]
+    if unknown:
+        print(f"--nodes: unknown {unknown}; allowed {list(NODES)}", file=sys.stderr)
+        return 2
+    if not case_file.is_file():
+        print(f"case file {case_file} not found", file=sys.stderr)
+        return 2
+    try:
+        from bvi_rotor_sim.case import CaseError, load_case
+        case = load_case(case_file)
+    except CaseError as exc:
+        print(f"case file rejected: {exc}", file=sys.stderr)
+        return 2
+    env = isolated_env()
+    t_start = time.perf_counter()
+    bag = None
+    if "recorder" in nodes and not args.no_bag:
+        bag = Path(args.bag) if args.bag else default_bag_dir(case.name)
+    timeout_s = args.timeout_s or (900.0 if quick else 5400.0)
+    overrides = dict(QUICK_CONTROLLER_OVERRIDES) if quick else {}
+    overrides["plant.model"] = args.model
+    ov_text = json.dumps(overrides)
+    print(f"bvi {('demo --quick' if quick else 'run')}: case {case.name} ({case_file}), model {args.model}, "
+          f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}), "
+          f"nodes {','.join(nodes)}" + (f", bag {bag}" if bag else ""), flush=True)
+    import os
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                           "FASTDDS_BUILTIN_TRANSPORTS")})
+    verbose = args.verbose
+
+    def on_line(name, line):
+        if verbose or any(k in line for k in ("ERROR", "Traceback", "error:", "Error:", "WARN")):
+            print(f"  [{name}] {line}", flush=True)
+
+    children = {}
+    common = {"case_file": str(case_file)}
+    monitor = executor = None
+    result = {"outcome": "failed to start", "detail": "", "identification_s": None}
+    try:
+        if bag is not None:
+            children["recorder"] = Child("recorder", [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag),
+                                                      "--case", case.name], env, on_line)
+        if "workers" in nodes:
+            for k in range(args.workers):
+                name = f"w{k + 1}"
+                argv = node_command("bvi_atr_controller.worker_node", [PARAMS["workers"]],
+                                    {**common, "worker_name": name, "config_overrides": ov_text,
+                                     **({"config_file": args.controller_config} if args.controller_config else {})})
+                children[f"worker {name}"] = Child(f"worker {name}", argv + ["-r", f"__node:=bvi_worker_{name}"],
+                                                   env, on_line)
+        if "rotor" in nodes:
+            children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
+                                                            {**common, "model": args.model}), env, on_line)
+        if "acoustics" in nodes:
+            acoustic = {}
+            if quick:
+                acoustic.update(map_n_x=9, map_n_y=7)
+            if args.noise_map_every:
+                acoustic["noise_map_every"] = args.noise_map_every
+            children["acoustics"] = Child("acoustics", node_command("bvi_acoustics.node", [PARAMS["acoustics"]],
+                                                                    acoustic), env, on_line)
+        if "controller" in nodes:
+            ctrl = {**common, "config_overrides": ov_text, "settling_revolutions": args.settling,
+                    "min_workers": 1, "use_cached_database": not args.no_cache}
+            if args.max_steps:
+                ctrl["max_steps"] = args.max_steps
+            if args.controller_config:
+                ctrl["config_file"] = args.controller_config
+            children["controller"] = Child("controller", node_command("bvi_atr_controller.node",
+                                                                      [PARAMS["controller"]], ctrl), env, on_line)
+        if args.view:
+            children["view"] = Child("view", [sys.executable, "-m", "bvi_cli.view", "--live"], env, on_line)
+        from .processes import ros_init
+        ros_init([sys.argv[0]])
+        stop = stop_event()
+        monitor = Monitor()
+        executor = SingleThreadedExecutor()
+        executor.add_node(monitor.node)
+        result = _supervise(monitor, executor, children, stop, timeout_s, t_start, "controller" in nodes)
+    finally:
+        t_stop = time.perf_counter()
+        for name in ["controller", "acoustics", "rotor", "view"] + [n for n in children if n.startswith("worker")] \
+                + ["recorder"]:
+            if name in children:
+                code = children[name].stop()
+                if code not in (0, -2, 130) and verbose:
+                    print(f"  [{name}] exit status {code}", flush=True)
+        print(f"stopped all processes in {time.perf_counter() - t_stop:.1f} s", flush=True)
+    if monitor is None:
+        return 1
+    summary = summarise(monitor, result, time.perf_counter() - t_start, bag)
+    print_summary(summary)
+    if bag is not None and bag.is_dir():
+        (bag / "summary.json").write_text(json.dumps(summary, indent=1, default=float))
+        print(f"bag: {bag}\n  replay: python3 bvi.py replay {bag}\n  view:   python3 bvi.py view {bag}", flush=True)
+    executor.remove_node(monitor.node)
+    monitor.node.destroy_node()
+    if rclpy.ok():
+        rclpy.shutdown()
+    return 0 if result["outcome"] in ("finished", "running") else 1
+
+
+def _supervise(monitor, executor, children, stop, timeout_s, t0, with_controller) -> dict:
+    """Spin the monitor until the controller finishes (and the final noise map arrives), a fault,
+    a dead node, a timeout or SIGINT; print progress meanwhile."""
+    seen_status, last_beat, finished_at = 0, 0.0, None
+    outcome, detail = "running", ""
+    t_ident_end = None
+    while True:
+        executor.spin_once(timeout_sec=0.1)
+        elapsed = time.perf_counter() - t0
+        for st in monitor.status[seen_status:]:
+            if st.state == "identifying":
+                print(f"[{_fmt_s(elapsed)}] {st.message}", flush=True)
+            else:
+                if t_ident_end is None:
+                    t_ident_end = elapsed
+                if st.state in ("finished",):
+                    print(f"[{_fmt_s(elapsed)}] controller finished: {st.message}", flush=True)
+                elif st.state == "settling":
+                    print(f"[{_fmt_s(elapsed)}] {st.message}", flush=True)
+                elif st.state != "fault":
+                    steps = [s for s in monitor.status if s.state not in ("identifying", "settling", "finished")]
+                    per = (elapsed - t_ident_end) / max(1, len(steps))
+                    print(f"[{_fmt_s(elapsed)}] control step {st.control_step} at revolution {monitor.revolution}: "
+                          f"J {st.cost:.5g}, state {st.state}, {st.message[:90]}; ~{per:.1f} s per step", flush=True)
+            if st.state == "fault":
+                outcome, detail = "fault", st.message
+            if st.state == "finished" and finished_at is None:
+                finished_at = time.perf_counter()
+        seen_status = len(monitor.status)
+        if outcome == "fault":
+            break
+        if finished_at is not None:
+            final = monitor.status[-1]
+            last_cmd = monitor.commands[-1].control_step if monitor.commands else 0
+            have_map = any(m.control_step == last_cmd for m in monitor.maps)
+            if have_map or time.perf_counter() - finished_at > 60.0 or "acoustics" not in children:
+                outcome = "finished"
+                detail = final.message
+                break
+        if time.perf_counter() - last_beat > 15.0:
+            last_beat = time.perf_counter()
+            print(f"[{_fmt_s(elapsed)}] revolution {monitor.revolution}, control step in force "
+                  f"{monitor.control_step}, {len(monitor.harmonics)} spectra received", flush=True)
+        dead = [n for n, c in children.items() if not c.alive() and n != "view"]
+        if dead:
+            outcome = "node died"
+            detail = ", ".join(f"{n} (exit {children[n].proc.returncode}): " + " | ".join(children[n].lines[-3:])
+                               for n in dead)
+            print(f"[{_fmt_s(elapsed)}] {detail}", file=sys.stderr, flush=True)
+            break
+        if stop.is_set():
+            outcome, detail = "interrupted", "SIGINT"
+            break
+        if elapsed > timeout_s:
+            outcome, detail = "timeout", f"no result after {timeout_s:.0f} s"
+            break
+        if not with_controller and elapsed > timeout_s:
+            break
+    return {"outcome": outcome, "detail": detail, "identification_s": t_ident_end}
+
+
+def summarise(monitor, result, wall_s, bag) -> dict:
+    steps = [s for s in monitor.status if s.state not in ("identifying", "settling", "finished", "fault")]
+    final_cmd = monitor.commands[-1].control_step if monitor.commands else 0
+    base = [h for h in monitor.harmonics if h.control_step == 0]
+    last = [h for h in monitor.harmonics if h.control_step == final_cmd]
+    out = {"outcome": result["outcome"], "detail": result["detail"], "wall_s": wall_s,
+           "identification_s": result["identification_s"], "control_steps": len(steps),
+           "revolutions": monitor.revolution + 1, "final_control_step": final_cmd,
+           "bag": str(bag) if bag else None}
+    if base:
+        out["baseline_bvispl_db"], out["baseline_oaspl_db"] = base[-1].bvispl_db[0], base[-1].oaspl_db[0]
+        out["microphone"] = base[-1].names[0]
+    if last:
+        out["final_bvispl_db"], out["final_oaspl_db"] = last[-1].bvispl_db[0], last[-1].oaspl_db[0]
+    out["cost_history"] = [float(s.cost) for s in steps]
+    out["u_history_deg"] = [np.rad2deg(np.asarray(s.u_rad)).round(5).tolist() for s in steps]
+    out["step_compute_s"] = [float(s.step_compute_s) for s in steps]
+    final_status = [s for s in monitor.status if s.state == "finished"]
+    if final_status:
+        out["final_cost"] = float(final_status[-1].cost)
+    m0 = [m for m in monitor.maps if m.control_step == 0]
+    m1 = [m for m in monitor.maps if m.control_step == final_cmd]
+    if m0 and m1 and final_cmd:
+        for field in ("bvispl_db", "oaspl_db"):
+            d = np.asarray(getattr(m1[-1], field)) - np.asarray(getattr(m0[-1], field))
+            out[f"plane_{field}_max_reduction"] = float(-d.min())
+            out[f"plane_{field}_max_increase"] = float(d.max())
+    return out
+
+
+def print_summary(s: dict):
+    rows = [("outcome", f"{s['outcome']} {s['detail'][:80]}")]
+    if "baseline_bvispl_db" in s:
+        rows.append((f"baseline BVISPL / OASPL at {s.get('microphone', 'mic')}",
+                     f"{s['baseline_bvispl_db']:.2f} / {s['baseline_oaspl_db']:.2f} dB"))
+    if "final_bvispl_db" in s:
+        rows.append((f"final BVISPL / OASPL (step {s['final_control_step']})",
+                     f"{s['final_bvispl_db']:.2f} / {s['final_oaspl_db']:.2f} dB"))
+        if "baseline_bvispl_db" in s:
+            rows.append(("change BVISPL / OASPL", f"{s['final_bvispl_db'] - s['baseline_bvispl_db']:+.2f} / "
+                                                  f"{s['final_oaspl_db'] - s['baseline_oaspl_db']:+.2f} dB"))
+    if "plane_bvispl_db_max_reduction" in s:
+        rows.append(("plane BVISPL max reduction / increase",
+                     f"{s['plane_bvispl_db_max_reduction']:.2f} / {s['plane_bvispl_db_max_increase']:.2f} dB"))
+        rows.append(("plane OASPL max reduction / increase",
+                     f"{s['plane_oaspl_db_max_reduction']:.2f} / {s['plane_oaspl_db_max_increase']:.2f} dB"))
+    if s["u_history_deg"]:
+        rows.append(("final u (deg)", " ".join(f"{v:+.4f}" for v in s["u_history_deg"][-1])))
+    if s["cost_history"]:
+        rows.append(("J history", " ".join(f"{j:.4g}" for j in s["cost_history"])))
+    if "final_cost" in s:
+        rows.append(("final J (settled final command)", f"{s['final_cost']:.5g}"))
+    rows.append(("control steps / revolutions", f"{s['control_steps']} / {s['revolutions']}"))
+    if s["identification_s"] is not None:
+        rows.append(("wall: identification (incl. start-up)", _fmt_s(s["identification_s"])))
+    if s["step_compute_s"]:
+        rows.append(("wall: median controller step compute", f"{1e3 * float(np.median(s['step_compute_s'])):.2f} ms"))
+    rows.append(("wall: total", _fmt_s(s["wall_s"])))
+    width = max(len(r[0]) for r in rows)
+    print("\n" + "=" * (width + 40))
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+    print("=" * (width + 40), flush=True)
+
+
+def demo_main(argv) -> int:
+    args = parser("demo", need_config=False).parse_args(argv)
+    return launch(args, COARSE_CASE if args.quick else DEFAULT_CASE, args.quick)
+
+
+def run_main(argv) -> int:
+    args = parser("run", need_config=True).parse_args(argv)
+    return launch(args, Path(args.config).resolve(), quick=False)

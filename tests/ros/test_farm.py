@@ -1,0 +1,67 @@
+"""Distributed identification database (issue 6 item 5) over the EvaluateControl service: farmed to
+two worker processes it equals the serial database bit for bit; a worker that vanishes mid-case has
+its case retried elsewhere. The controller's synthetic plant keeps the cases cheap: the farm, not the
+physics, is under test (test_closed_loop farms the real plant)."""
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from tests.conftest import requires_ros
+from tests.ros.helpers import ROOT, start, stop, wait_for_line
+
+pytestmark = [requires_ros, pytest.mark.ros]
+
+
+def _worker(tmp_path, env, name, module="bvi_atr_controller.worker_node"):
+    argv = [sys.executable, "-m", module] if "." in module and not module.endswith(".py") else [sys.executable, module]
+    argv += ["--ros-args", "-r", f"__node:=bvi_worker_{name}", "-p", f"worker_name:={name}", "-p", "plant:=synthetic"]
+    log = tmp_path / f"{name}.log"
+    proc = start(argv, env, log)
+    assert wait_for_line(log, "serving", 60), log.read_text()
+    return proc, log
+
+
+def _farm(tmp_path, env, out, extra=()):
+    import subprocess
+    return subprocess.run([sys.executable, "-m", "bvi_atr_controller.farm_client", "--plant", "synthetic",
+                           "--out", str(out), *extra], env=env, cwd=str(ROOT), capture_output=True, text=True,
+                          timeout=180)
+
+
+def _same(a, b):
+    za, zb = np.load(f"{a}.npz"), np.load(f"{b}.npz")
+    ja, jb = json.loads(open(f"{a}.json").read()), json.loads(open(f"{b}.json").read())
+    return np.array_equal(za["z_db"], zb["z_db"]) and np.array_equal(za["u_rad"], zb["u_rad"]) \
+        and ja["keys"] == jb["keys"] and ja["plant_key"] == jb["plant_key"]
+
+
+def test_two_workers_equal_serial(tmp_path, ros_env):
+    workers = [_worker(tmp_path, ros_env, n) for n in ("w1", "w2")]
+    try:
+        farmed = _farm(tmp_path, ros_env, tmp_path / "farmed", ["--min-workers", "2"])
+    finally:
+        for proc, _ in workers:
+            stop(proc)
+    assert farmed.returncode == 0, farmed.stdout + farmed.stderr
+    per_worker = [line for line in farmed.stdout.splitlines() if "cases per worker" in line][0]
+    assert "/w1'" in per_worker and "/w2'" in per_worker  # both took cases
+    serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
+    assert serial.returncode == 0, serial.stderr
+    assert _same(tmp_path / "farmed", tmp_path / "serial")
+
+
+def test_vanished_worker_case_is_retried(tmp_path, ros_env):
+    vanishing, vlog = _worker(tmp_path, ros_env, "v1", str(ROOT / "tests/ros/vanishing_worker.py"))
+    steady, _ = _worker(tmp_path, ros_env, "w1")
+    try:
+        farmed = _farm(tmp_path, ros_env, tmp_path / "farmed", ["--min-workers", "2"])
+    finally:
+        stop(steady)
+        stop(vanishing)
+    assert farmed.returncode == 0, farmed.stdout + farmed.stderr
+    assert "vanishing during case" in vlog.read_text()
+    assert "vanished during case" in farmed.stdout and "retrying it elsewhere" in farmed.stdout
+    serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
+    assert _same(tmp_path / "farmed", tmp_path / "serial")
