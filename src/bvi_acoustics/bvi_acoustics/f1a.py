@@ -62,6 +62,21 @@ def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
     return tau + s, thick, loading
 
 
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _extend(te, fte, fle, n_j, periodic, period):
+    """Node arrays are offset by one (te[j + 1] = t_j); fill the guard nodes 0, n_j + 1, n_j + 2:
+    periodic images, or linear extrapolation (never used for deposits) when not periodic."""
+    if periodic:
+        te[0], fte[0], fle[0] = te[n_j] - period, fte[n_j], fle[n_j]
+        for g in (1, 2):
+            te[n_j + g], fte[n_j + g], fle[n_j + g] = te[g] + period, fte[g], fle[g]
+    else:
+        te[0] = 2.0 * te[1] - te[2]
+        te[n_j + 1] = 2.0 * te[n_j] - te[n_j - 1]
+        te[n_j + 2] = 2.0 * te[n_j + 1] - te[n_j]
+        fte[0] = fle[0] = fte[n_j + 1] = fle[n_j + 1] = fte[n_j + 2] = fle[n_j + 2] = 0.0
+
+
 @njit(parallel=True, cache=True, fastmath=True, error_model="numpy")
 def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, dt_obs, n_s, n_chunks):
     """Sum over source points of F1A contributions, each interpolated (cubic Lagrange in reception
@@ -72,53 +87,58 @@ def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, 
     out_l = np.zeros((n_m, n_chunks, n_s))
     per_chunk = (n_p + n_chunks - 1) // n_chunks
     vx, vy, vz = vmed[0], vmed[1], vmed[2]
+    inv_dt = 1.0 / dt_obs
     for item in prange(n_m * n_chunks):
         m = item // n_chunks
         ch = item % n_chunks
-        tr = np.empty(n_j)
-        ft = np.empty(n_j)
-        fl = np.empty(n_j)
+        te = np.empty(n_j + 3)  # reception times of nodes, offset by one (guard node 0)
+        fte = np.empty(n_j + 3)
+        fle = np.empty(n_j + 3)
+        inv1 = np.empty(n_j + 2)  # 1 / (te[i+1] - te[i]), 1 / (te[i+2] - te[i]), 1 / (te[i+3] - te[i])
+        inv2 = np.empty(n_j + 1)
+        inv3 = np.empty(n_j)
+        kk = np.empty(n_j + 3, dtype=np.int64)  # first observer sample at or after each node
         acc_t = out_t[m, ch]
         acc_l = out_l[m, ch]
         for p in range(ch * per_chunk, min(n_p, (ch + 1) * per_chunk)):
             for j in range(n_j):
                 tau = tau0 + j * dtau
-                tr[j], ft[j], fl[j] = _emit(d, p, j, tau, obs0[m, 0] + w[0] * tau, obs0[m, 1] + w[1] * tau,
-                                            obs0[m, 2] + w[2] * tau, vx, vy, vz, c0)
+                te[j + 1], fte[j + 1], fle[j + 1] = _emit(d, p, j, tau, obs0[m, 0] + w[0] * tau,
+                                                          obs0[m, 1] + w[1] * tau, obs0[m, 2] + w[2] * tau,
+                                                          vx, vy, vz, c0)
+            _extend(te, fte, fle, n_j, periodic, period)
+            for i in range(n_j + 2):
+                inv1[i] = 1.0 / (te[i + 1] - te[i])
+            for i in range(n_j + 1):
+                inv2[i] = 1.0 / (te[i + 2] - te[i])
+            for i in range(n_j):
+                inv3[i] = 1.0 / (te[i + 3] - te[i])
+            for i in range(n_j + 3):
+                kk[i] = int(np.ceil((te[i] - t_obs0) * inv_dt))
             if periodic:
-                k_first = int(np.ceil((tr[0] - t_obs0) / dt_obs))
+                kk[n_j + 1] = kk[1] + n_s  # the period closes exactly: each sample deposited once
                 j_lo, j_hi = 0, n_j
             else:
-                k_first = 0
                 j_lo, j_hi = 1, n_j - 2
             for j in range(j_lo, j_hi):
-                # nodes j-1, j, j+1, j+2 with periodic unwrapping of the reception time
-                ja, jc, jd = j - 1, j + 1, j + 2
-                sa = sc = sd = 0.0
-                if ja < 0:
-                    ja += n_j
-                    sa = -period
-                if jc >= n_j:
-                    jc -= n_j
-                    sc = period
-                if jd >= n_j:
-                    jd -= n_j
-                    sd = period
-                ta, tb, tc, td = tr[ja] + sa, tr[j], tr[jc] + sc, tr[jd] + sd
-                k0 = k_first if (periodic and j == 0) else int(np.ceil((tb - t_obs0) / dt_obs))
-                k1 = k_first + n_s if (periodic and j == n_j - 1) else int(np.ceil((tc - t_obs0) / dt_obs))
+                # interval between nodes b = te[j+1] and c = te[j+2]; stencil a, b, c, d = te[j..j+3]
+                k0, k1 = kk[j + 1], kk[j + 2]
                 if not periodic:
                     k0 = max(k0, 0)
                     k1 = min(k1, n_s)
                 if k1 <= k0:
                     continue
-                # cubic Lagrange on non-uniform nodes: node values pre-divided by their denominators
-                ia = 1.0 / ((ta - tb) * (ta - tc) * (ta - td))
-                ib = 1.0 / ((tb - ta) * (tb - tc) * (tb - td))
-                ic = 1.0 / ((tc - ta) * (tc - tb) * (tc - td))
-                id_ = 1.0 / ((td - ta) * (td - tb) * (td - tc))
-                ga, gb, gc, gd = ft[ja] * ia, ft[j] * ib, ft[jc] * ic, ft[jd] * id_
-                ha, hb, hc, hd = fl[ja] * ia, fl[j] * ib, fl[jc] * ic, fl[jd] * id_
+                ta, tb, tc, td = te[j], te[j + 1], te[j + 2], te[j + 3]
+                # cubic Lagrange denominators from the shared reciprocals (no division here)
+                ia = -inv1[j] * inv2[j] * inv3[j]
+                ib = inv1[j] * inv1[j + 1] * inv2[j + 1]
+                ic = -inv2[j] * inv1[j + 1] * inv1[j + 2]
+                id_ = inv3[j] * inv2[j + 1] * inv1[j + 2]
+                ga, gb, gc, gd = fte[j] * ia, fte[j + 1] * ib, fte[j + 2] * ic, fte[j + 3] * id_
+                ha, hb, hc, hd = fle[j] * ia, fle[j + 1] * ib, fle[j + 2] * ic, fle[j + 3] * id_
+                i = k0 % n_s
+                if i < 0:
+                    i += n_s
                 for k in range(k0, k1):
                     tt = t_obs0 + k * dt_obs
                     ea, eb, ec, ed = tt - ta, tt - tb, tt - tc, tt - td
@@ -126,11 +146,11 @@ def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, 
                     wb = ea * ec * ed
                     wc = ea * eb * ed
                     wd = ea * eb * ec
-                    i = k % n_s
-                    if i < 0:
-                        i += n_s
                     acc_t[i] += wa * ga + wb * gb + wc * gc + wd * gd
                     acc_l[i] += wa * ha + wb * hb + wc * hc + wd * hd
+                    i += 1
+                    if i == n_s:
+                        i = 0
     res_t = np.zeros((n_m, n_s))
     res_l = np.zeros((n_m, n_s))
     for m in prange(n_m):
