@@ -46,6 +46,12 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
     ap.add_argument("--controller-config", default="", help="controller YAML (default: the package's)")
     ap.add_argument("--no-cache", action="store_true", help="regenerate the identification database")
+    ap.add_argument("--inflow", choices=("free_wake", "uniform", "drees"), default="free_wake",
+                    help="rotor wake model (only free_wake gives the surface pressure the acoustics needs)")
+    ap.add_argument("--plant", choices=("rotor", "synthetic"), default="rotor",
+                    help="identification plant of the controller and the workers (synthetic: no physics)")
+    ap.add_argument("--keep-going", action="store_true",
+                    help="keep the other nodes running when one dies (until finished, timeout or Ctrl-C)")
     ap.add_argument("--verbose", action="store_true", help="print every node's log lines")
     return ap
 
@@ -129,13 +135,14 @@ def launch(args, case_file: Path, quick: bool) -> int:
             for k in range(args.workers):
                 name = f"w{k + 1}"
                 argv = node_command("bvi_atr_controller.worker_node", [PARAMS["workers"]],
-                                    {**common, "worker_name": name, "config_overrides": ov_text,
+                                    {**common, "worker_name": name, "config_overrides": ov_text, "plant": args.plant,
                                      **({"config_file": args.controller_config} if args.controller_config else {})})
                 children[f"worker {name}"] = Child(f"worker {name}", argv + ["-r", f"__node:=bvi_worker_{name}"],
                                                    env, on_line)
         if "rotor" in nodes:
             children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
-                                                            {**common, "model": args.model}), env, on_line)
+                                                            {**common, "model": args.model, "inflow": args.inflow}),
+                                  env, on_line)
         if "acoustics" in nodes:
             acoustic = {}
             if quick:
@@ -145,7 +152,7 @@ def launch(args, case_file: Path, quick: bool) -> int:
             children["acoustics"] = Child("acoustics", node_command("bvi_acoustics.node", [PARAMS["acoustics"]],
                                                                     acoustic), env, on_line)
         if "controller" in nodes:
-            ctrl = {**common, "config_overrides": ov_text, "settling_revolutions": args.settling,
+            ctrl = {**common, "config_overrides": ov_text, "settling_revolutions": args.settling, "plant": args.plant,
                     "min_workers": 1, "use_cached_database": not args.no_cache}
             if args.max_steps:
                 ctrl["max_steps"] = args.max_steps
@@ -155,13 +162,15 @@ def launch(args, case_file: Path, quick: bool) -> int:
                                                                       [PARAMS["controller"]], ctrl), env, on_line)
         if args.view:
             children["view"] = Child("view", [sys.executable, "-m", "bvi_cli.view", "--live"], env, on_line)
+        for name, child in children.items():
+            print(f"started {name} (pid {child.pid})", flush=True)
         from .processes import ros_init
         ros_init([sys.argv[0]])
         stop = stop_event()
         monitor = Monitor()
         executor = SingleThreadedExecutor()
         executor.add_node(monitor.node)
-        result = _supervise(monitor, executor, children, stop, timeout_s, t_start, "controller" in nodes)
+        result = _supervise(monitor, executor, children, stop, timeout_s, t_start, args.keep_going)
     finally:
         t_stop = time.perf_counter()
         for name in ["controller", "acoustics", "rotor", "view"] + [n for n in children if n.startswith("worker")] \
@@ -185,12 +194,13 @@ def launch(args, case_file: Path, quick: bool) -> int:
     return 0 if result["outcome"] in ("finished", "running") else 1
 
 
-def _supervise(monitor, executor, children, stop, timeout_s, t0, with_controller) -> dict:
+def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going) -> dict:
     """Spin the monitor until the controller finishes (and the final noise map arrives), a fault,
     a dead node, a timeout or SIGINT; print progress meanwhile."""
     seen_status, last_beat, finished_at = 0, 0.0, None
     outcome, detail = "running", ""
     t_ident_end = None
+    reported = set()
     while True:
         executor.spin_once(timeout_sec=0.1)
         elapsed = time.perf_counter() - t0
@@ -228,8 +238,11 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, with_controller
             last_beat = time.perf_counter()
             print(f"[{_fmt_s(elapsed)}] revolution {monitor.revolution}, control step in force "
                   f"{monitor.control_step}, {len(monitor.harmonics)} spectra received", flush=True)
-        dead = [n for n, c in children.items() if not c.alive() and n != "view"]
-        if dead:
+        dead = [n for n, c in children.items() if not c.alive() and n != "view" and n not in reported]
+        if dead and keep_going:
+            reported.update(dead)
+            print(f"[{_fmt_s(elapsed)}] node(s) died: {', '.join(dead)}; the others keep running", flush=True)
+        elif dead:
             outcome = "node died"
             detail = ", ".join(f"{n} (exit {children[n].proc.returncode}): " + " | ".join(children[n].lines[-3:])
                                for n in dead)
@@ -240,8 +253,6 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, with_controller
             break
         if elapsed > timeout_s:
             outcome, detail = "timeout", f"no result after {timeout_s:.0f} s"
-            break
-        if not with_controller and elapsed > timeout_s:
             break
     return {"outcome": outcome, "detail": detail, "identification_s": t_ident_end}
 

@@ -120,6 +120,10 @@ def node_command(module: str, params_files=(), overrides=None, extra_args=()):
     for f in params_files:
         argv += ["--params-file", str(f)]
     for key, value in (overrides or {}).items():
+        if isinstance(value, bool):
+            value = "true" if value else "false"
+        elif isinstance(value, str):  # YAML single-quoted: stays a string whatever it contains
+            value = "'" + value.replace("'", "''") + "'"
         argv += ["-p", f"{key}:={value}"]
     return argv
 

@@ -1,0 +1,40 @@
+"""Test-only stand-in for the BEM surface output: for every /rotor/blade_state revolution it publishes a
+/rotor/surface_pressure built by bvi_acoustics.synthetic (a paneled HART II-like blade with a prescribed
+pressure, NOT a flow solution), with the revolution, control step and stamp of that revolution.
+Lets the node layer run rotor -> acoustics -> controller -> rotor when the rotor solves with a
+wake model that gives no surface pressure (uniform inflow)."""
+import sys
+import time
+
+import rclpy
+
+from bvi_acoustics.synthetic import synthetic_source
+from bvi_cli.convert import fill, message_class, topic_qos
+from bvi_cli.processes import ros_init, shutdown, spin_until, stop_event
+
+
+def main():
+    ros_init()
+    stop = stop_event()
+    node = rclpy.create_node("surface_stand_in")
+    pub = node.create_publisher(message_class("bvi_msgs/msg/SurfacePressure"), "/rotor/surface_pressure",
+                                topic_qos("/rotor/surface_pressure"))
+    cache = {}
+
+    def on_state(msg):
+        n = msg.n_azimuth
+        if n not in cache:
+            cache[n] = synthetic_source(n_azimuth=n, n_chordwise=16, n_spanwise=8)
+        out = fill(message_class("bvi_msgs/msg/SurfacePressure")(), cache[n], revolution=msg.revolution,
+                   control_step=msg.control_step, n_azimuth=n)
+        out.header = msg.header
+        pub.publish(out)
+    node.create_subscription(message_class("bvi_msgs/msg/BladeState"), "/rotor/blade_state", on_state,
+                             topic_qos("/rotor/blade_state"))
+    print("surface stand-in ready", flush=True)
+    spin_until(node, stop)
+    shutdown(node)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
