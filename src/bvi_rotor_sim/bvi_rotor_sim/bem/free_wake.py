@@ -42,6 +42,8 @@ class FreeWakeInflow(InflowModel):
         self.settings.validate(rotor.n_blades)
         self.progress = progress
         self.core_m = self.settings.core_radius_chords * rotor.chord_m
+        spacing = rotor.radius_m * 2 * np.pi / self.settings.n_azimuth  # tip markers along age
+        self.sheet_core_m = max(self.core_m, self.settings.sheet_core_factor * spacing)
         self.wake = None
         self.geometry = None
         self.phi = None
@@ -83,12 +85,12 @@ class FreeWakeInflow(InflowModel):
             mu_old = self.wake.mu.copy()
             for _ in range(st.bem_sweeps):
                 self._bem_sweep()
-            dmu = np.abs(self.wake.mu - mu_old).max() / max(np.abs(self.wake.mu).max(), 1e-12)
+            dmu = _rel_rms(self.wake.mu - mu_old, self.wake.mu)
             dx = 0.0
             if st.free_wake:
                 dx = self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation) / rotor.radius_m
             ll = self._section_inflow()
-            dll = 1.0 if prev_ll is None else np.abs(ll - prev_ll).max() / max(np.abs(ll).max(), 1e-12)
+            dll = 1.0 if prev_ll is None else _rel_rms(ll - prev_ll, ll)
             prev_ll = ll
             self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx), d_inflow=float(dll),
                                      wall_s=time.perf_counter() - t0))
@@ -103,7 +105,7 @@ class FreeWakeInflow(InflowModel):
         self._r = np.asarray(kinematics.r_m, float)
         if old is None or old.shape != new.shape:
             return 1.0
-        return float(np.abs(new - old).max() / max(np.abs(new).max(), 1e-12))
+        return _rel_rms(new - old, new)
 
     def induced_velocity_m_s(self) -> np.ndarray:
         if self._inflow is None:
@@ -179,8 +181,11 @@ class FreeWakeInflow(InflowModel):
         u = np.zeros_like(w.markers)
         for i in range(n // nb):
             steps = self._instant(i)
-            parts = [w.segments(s) for s in steps] + [self._blade_segments(s) for s in steps]
-            segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.core_m)
+            if st.blade_in_wake == "lifting_line":
+                parts = [w.segments(s, row0=g.quarter_chord_m[s]) for s in steps]
+            else:
+                parts = [w.segments(s) for s in steps] + [self._blade_segments(s) for s in steps]
+            segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.sheet_core_m)
             tgt = np.stack([w.markers[s][ages] for s in steps])
             vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):
@@ -246,6 +251,11 @@ class FreeWakeInflow(InflowModel):
     def tip_vortex_path_m(self, step=0):
         """(n_rings + 1, 3) tip markers of blade 1's wake over age at the given step."""
         return self.wake.tip_path_m(step)
+
+
+def _rel_rms(delta, ref):
+    """RMS of delta over RMS of ref (max norms are dominated by blade-vortex contacts)."""
+    return float(np.sqrt(np.mean(delta ** 2)) / max(np.sqrt(np.mean(ref ** 2)), 1e-12))
 
 
 def _resample_to(values, psi_from, psi_to):

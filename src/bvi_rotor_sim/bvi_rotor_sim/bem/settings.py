@@ -15,13 +15,23 @@ class BemSettings:
     # Choice: Rankine core 0.1 c (HART II PIV tip-vortex cores ~0.1 c at BVI ages); it also
     # spans the wake-panel size at the tip (0.55 c per 2 deg step), keeping the sheet regular.
     core_radius_chords: float = 0.1
+    # Choice: the wake's self-convection (free-wake marker velocities) uses a larger Rankine core,
+    # this factor times the tip marker spacing along age (Omega R 2 pi / N), never below the
+    # physical core: a discrete vortex sheet needs a desingularisation of the order of its spacing
+    # (Krasny's delta), or it turns chaotic. Blade boundary condition and inflow: physical core.
+    sheet_core_factor: float = 1.0
+    # Blades in the free-wake velocity: "lifting_line" (bound vortex at the quarter chord, wake
+    # attached to it; choice: compact, no spurious surface-doublet velocities at markers passing
+    # a blade) or "panels" (surface doublets as vortex rings).
+    blade_in_wake: str = "lifting_line"
     airfoil: str = "23012"
     free_wake: bool = True
     max_iterations: int = 12
     wake_relaxation: float = 0.5
     circulation_relaxation: float = 0.5  # under-relaxation of the trailing-edge jumps per sweep
     bem_sweeps: int = 3  # BEM sweeps (cheap: factorised systems) per wake relaxation
-    tolerance: float = 2e-3  # relative change of the induced field and of the wake geometry
+    # RMS change per iteration: wake markers (over R; 5e-3 R = 1 cm < the core) and TE jumps.
+    tolerance: float = 5e-3
     # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age.
     wake_velocity_stride: int = 2
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
@@ -44,13 +54,15 @@ class BemSettings:
                    f">= 8 and a multiple of n_blades = {n_blades}"),
                   ("n_spirals", self.n_spirals >= 1, ">= 1"),
                   ("core_radius_chords", 0.0 < self.core_radius_chords < 1.0, "in (0, 1)"),
+                  ("sheet_core_factor", 0.0 <= self.sheet_core_factor <= 3.0, "in [0, 3]"),
                   ("max_iterations", self.max_iterations >= 1, ">= 1"),
                   ("bem_sweeps", self.bem_sweeps >= 1, ">= 1"),
                   ("wake_relaxation", 0.0 < self.wake_relaxation <= 1.0, "in (0, 1]"),
                   ("circulation_relaxation", 0.0 < self.circulation_relaxation <= 1.0, "in (0, 1]"),
                   ("tolerance", self.tolerance > 0.0, "> 0"),
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
-                  ("far_factor", self.far_factor >= 2.0, ">= 2")]
+                  ("far_factor", self.far_factor >= 2.0, ">= 2"),
+                  ("blade_in_wake", self.blade_in_wake in ("lifting_line", "panels"), "'lifting_line' or 'panels'")]
         for name, ok, allowed in checks:
             if not ok:
                 raise ValueError(f"BemSettings.{name} = {getattr(self, name)!r}: allowed {allowed}")
