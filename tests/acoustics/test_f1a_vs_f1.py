@@ -8,7 +8,7 @@ import pytest
 from bvi_acoustics.f1a import compute_pressure
 from bvi_acoustics.source import AcousticSource
 
-from f1_reference import formulation1, rotating_points
+from f1_reference import formulation1, formulation1_moving_air, rotating_points
 
 # coarse source/observer grids on purpose here: the BVISPL-resolution warning is expected
 pytestmark = pytest.mark.filterwarnings("ignore:acoustics resolves BPF harmonics")
@@ -98,3 +98,27 @@ def test_all_blades_from_blade_one_equal_explicit_blades(n_blades):
     b = compute_pressure(multi, obs, n_samples=360, upsample=10)
     for x, y in ((a.thickness_pa, b.thickness_pa), (a.loading_pa, b.loading_pa)):
         assert np.max(np.abs(x - y)) < 1e-10 * np.max(np.abs(y))
+
+
+def test_rotating_sources_in_a_uniform_stream_match_f1_at_fixed_air_points():
+    """Forward flight / wind tunnel: hub-fixed observer, air moving at U (with a component through
+    the disc); F1A (closed-form retarded time, M relative to the air) against F1 differentiated at
+    fixed points of the air."""
+    u = np.array([40.0, 5.0, 8.0])
+    src = _source()
+    src = AcousticSource.from_arrays(src.azimuth_rad, 1, 1, src.panel_centroid_m, src.panel_normal, src.panel_area_m2,
+                                     src.pressure_pa, 1, OMEGA, u, C0, RHO0)
+    n = 576
+    t = np.arange(n) * (2 * np.pi / OMEGA) / n
+    sig = compute_pressure(src, OBSERVER[None], n_samples=n, upsample=n // N_PSI)
+    traj = rotating_points(RADIUS, OMEGA)
+
+    def q_fn(tau):  # rho0 (v - U) . n dS
+        ang = OMEGA * tau
+        vt = OMEGA * RADIUS * NORMAL_LOCAL[1]
+        return RHO0 * AREA * (vt - np.einsum("k,...k->...", u, _normal(ang)))
+
+    ref_t, ref_l = formulation1_moving_air(t, OBSERVER, traj, u, q_fn, lambda tau: PRESSURE_PA * AREA * _normal(OMEGA * tau),
+                                           C0, h_s=(2 * np.pi / OMEGA) / 4000)
+    assert np.max(np.abs(sig.thickness_pa[0] - ref_t)) < 1e-4 * np.max(np.abs(ref_t))
+    assert np.max(np.abs(sig.loading_pa[0] - ref_l)) < 1e-4 * np.max(np.abs(ref_l))
