@@ -56,3 +56,21 @@ def test_plant_key_covers_case_and_options():
     assert p1.key != p2.key and p1.key == make_plant()[0].key
     z = evaluate_control(FakeCase(), "torsion_only", np.zeros(8), baseline=p1)
     assert z.shape == (12,)
+
+
+def test_acoustic_outputs_pick_bpf_6_to_17_at_the_mic():
+    """acoustic_outputs on a synthetic BVI-like blade source equals bvi_acoustics' own controller_outputs."""
+    from bvi_acoustics.f1a import compute_pressure
+    from bvi_acoustics.spectra import bpf_harmonics, controller_outputs
+    from bvi_acoustics.synthetic import synthetic_source
+
+    from bvi_atr_controller.plant import acoustic_outputs
+    src = synthetic_source(n_azimuth=72, n_chordwise=8, n_spanwise=6)
+    case = SimpleNamespace(n_blades=src.n_blades, omega_rad_s=src.omega_rad_s,
+                           freestream_velocity_m_s=src.freestream_velocity_m_s,
+                           speed_of_sound_m_s=src.speed_of_sound_m_s, density_kg_m3=src.density_kg_m3)
+    mic = np.array([0.8, -0.5, -1.2])
+    z, bvispl, oaspl = acoustic_outputs(case, SimpleNamespace(surface=src), mic)
+    h, spl = bpf_harmonics(compute_pressure(src, mic[None, :]), src.n_blades)
+    assert np.allclose(z, controller_outputs(spl[0], h), atol=1e-9)
+    assert z.shape == (12,) and np.all(np.isfinite(z)) and oaspl > bvispl
