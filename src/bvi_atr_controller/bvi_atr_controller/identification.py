@@ -47,7 +47,7 @@ def _r2(y, yhat):
     return 1.0 - float(np.sum((y - yhat) ** 2)) / ss_tot
 
 
-def fit_gradient(u_rad, z_db, degree: int = 2, rtol_zero: float = 0.0) -> PolynomialGradient:
+def fit_gradient(u_rad, z_db, degree: int = 2, zero_tol_rad: float = 0.0) -> PolynomialGradient:
     """Pairwise least-squares polynomials of each z_i in each u_j from database arrays (N, n_u), (N, n_z)."""
     u = np.asarray(u_rad, dtype=float)
     z = np.asarray(z_db, dtype=float)
@@ -57,7 +57,7 @@ def fit_gradient(u_rad, z_db, degree: int = 2, rtol_zero: float = 0.0) -> Polyno
         raise IdentificationError(f"identification.degree={degree}: allowed 1..6")
     n, n_u = u.shape
     n_z = z.shape[1]
-    nonzero = np.abs(u) > rtol_zero
+    nonzero = np.abs(u) > zero_tol_rad  # |u_j| at or below this counts as zero (exact designs: 0)
     base = ~nonzero.any(axis=1)
     if not base.any():
         raise IdentificationError("database has no baseline case (u = 0)")
