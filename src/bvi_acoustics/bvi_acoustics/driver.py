@@ -17,7 +17,7 @@ import numpy as np
 from . import plots
 from .evaluate import evaluate
 from .maps import NoiseMap, difference_map
-from .observers import DEFAULT_CONFIG, load_microphones, load_plane
+from .observers import DEFAULT_CONFIG, ObserverError, load_microphones, load_plane
 from .source import AcousticSource, SourceError
 
 
@@ -71,12 +71,16 @@ def _baseline_map(folder, args, mics, plane):
 
 def main(argv=None):
     args = _parse(sys.argv[1:] if argv is None else argv)
-    t0 = time.perf_counter()
     try:
-        src, info = _read_source(args.input)
-    except (SourceError, ValueError) as exc:
+        return _run(args)
+    except (SourceError, ObserverError, ValueError, OSError) as exc:  # bad input: a clear message, no traceback
         print(f"bvi.py acoustics: {exc}", file=sys.stderr)
         return 2
+
+
+def _run(args):
+    t0 = time.perf_counter()
+    src, info = _read_source(args.input)
     overrides = {"controller_mic": args.controller_mic} if args.controller_mic else None
     mics = load_microphones(args.observers, overrides)
     plane = None if args.no_plane else load_plane(args.plane, args.observers, src.freestream_velocity_m_s)
