@@ -1,0 +1,118 @@
+"""The node layer end to end, each node its own process on the test's domain, started by
+`bvi.py run`: rotor simulator (real solver, uniform inflow), acoustics (real F1A), controller (real
+multicyclic law; the controller core's synthetic plant for the database and inverse, farmed to two
+workers), recorder; plus an external rclpy subscriber. The surface pressure comes from
+tests/ros/surface_stand_in.py (uniform inflow gives none), so this checks the wiring, QoS, timing,
+kill behaviour and the bag, not noise reduction (test_closed_loop.py runs the real plant).
+Mid-run the controller is SIGKILLed: the simulator must go on with the last command."""
+import json
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections import defaultdict
+
+import pytest
+
+from tests.conftest import requires_ros
+from tests.ros.helpers import CONTRACT, ROOT, counts_mcap_ros2, counts_rosbags, rerun_mcap_check, start, stop, \
+    wait_for_line
+
+pytestmark = [requires_ros, pytest.mark.ros]
+
+
+def _lines(path):
+    got = defaultdict(list)
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] in ("command", "harmonics", "blade_state"):
+            got[parts[0]].append((int(parts[1]), int(parts[2])))
+    return got
+
+
+@pytest.fixture(scope="module")
+def loop(tmp_path_factory):
+    import os
+    tmp = tmp_path_factory.mktemp("loop")
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env.setdefault("ROS_DOMAIN_ID", "42")
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+    stand_in = start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py")], env, tmp / "stand_in.log")
+    sub = start([sys.executable, str(ROOT / "tests/ros/external_subscriber.py")], env, tmp / "sub.log")
+    bag = tmp / "bag"
+    launcher = start([sys.executable, str(ROOT / "bvi.py"), "run", "--config",
+                      str(ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml"), "--inflow", "uniform",
+                      "--plant", "synthetic", "--max-steps", "1000", "--bag", str(bag), "--timeout-s", "400",
+                      "--keep-going", "--no-cache"], env, tmp / "launch.log")
+    result = {"tmp": tmp, "bag": bag}
+    try:
+        assert wait_for_line(tmp / "launch.log", "started controller", 60), (tmp / "launch.log").read_text()
+        pid = int(re.search(r"started controller \(pid (\d+)\)", (tmp / "launch.log").read_text()).group(1))
+        end = time.time() + 300
+        while time.time() < end and max([s for s, _ in _lines(tmp / "sub.log")["command"]] or [0]) < 2:
+            time.sleep(0.5)
+        os.kill(pid, signal.SIGKILL)
+        t_kill = time.time()
+        time.sleep(1.0)  # a command in flight lands; then the simulator is on its own
+        got = _lines(tmp / "sub.log")
+        result["last_command"] = max(s for s, _ in got["command"])
+        result["revolution_at_kill"] = max(r for _, r in got["blade_state"])
+        while time.time() < t_kill + 60 and \
+                max(r for _, r in _lines(tmp / "sub.log")["blade_state"]) < result["revolution_at_kill"] + 20:
+            time.sleep(0.5)
+        result["launcher_exit"] = stop(launcher, signal.SIGINT, 90)
+    finally:
+        for p in (launcher, sub, stand_in):
+            stop(p, signal.SIGINT, 30)
+    result["sub"] = _lines(tmp / "sub.log")
+    result["launch_log"] = (tmp / "launch.log").read_text()
+    return result
+
+
+def test_external_subscriber_receives_commands_and_harmonics(loop):
+    assert len({s for s, _ in loop["sub"]["command"]}) >= 2, loop["launch_log"][-3000:]
+    assert len(loop["sub"]["harmonics"]) >= 5
+
+
+def test_simulator_keeps_running_on_last_command_after_controller_dies(loop):
+    after = [(s, r) for s, r in loop["sub"]["blade_state"] if r > loop["revolution_at_kill"] + 2]
+    assert len(after) >= 15, loop["launch_log"][-3000:]
+    assert {s for s, _ in after} == {loop["last_command"]}
+    assert "node(s) died: controller" in loop["launch_log"]
+    assert "recorder: closed" in loop["launch_log"] or "stopped all processes" in loop["launch_log"]
+
+
+def test_bag_has_every_contract_topic_for_three_readers(loop):
+    bag = loop["bag"]
+    counts, stats = counts_mcap_ros2(bag / "bag_0.mcap")
+    assert all(counts[t] >= 1 for t in CONTRACT), counts
+    assert counts["/rotor/blade_state"] >= 20
+    assert stats.message_count == sum(counts.values())
+    rosbags = counts_rosbags(bag)
+    assert {t: rosbags[t] for t in CONTRACT} == {t: counts[t] for t in CONTRACT}
+    check = rerun_mcap_check(bag / "bag_0.mcap")
+    assert check.returncode == 0, check.stdout + check.stderr
+
+
+def test_replay_from_the_bag_alone(loop):
+    out = loop["tmp"] / "replay"
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "replay", str(loop["bag"]), "--out", str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    for name in ("cn_m2_hf_087R.png", "cn_m2_window_spectrum.png", "tip_torsion_difference.png", "map_bvispl.png",
+                 "map_oaspl.png", "control_history.png", "cn_m2_087R.csv", "control_history.csv"):
+        assert (out / name).stat().st_size > 0, name
+    numbers = json.loads((out / "replay.json").read_text())
+    assert numbers["final_control_step"] == loop["last_command"]
+    assert len(numbers["history"]["cost"]) >= 2
+
+
+def test_view_saves_a_verified_rrd(loop):
+    rrd = loop["tmp"] / "run.rrd"
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "view", str(loop["bag"]), "--save", str(rrd)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    verify = subprocess.run([str(ROOT / ".venv/bin/rerun"), "rrd", "verify", str(rrd)], capture_output=True,
+                            text=True, timeout=120)
+    assert verify.returncode == 0, verify.stdout + verify.stderr
