@@ -198,8 +198,8 @@ class FreeWakeInflow(InflowModel):
             u = u[:, ages[lo]] * (1 - t) + u[:, ages[hi]] * t
         return u
 
-    def _section_inflow(self):
-        """Wake inflow at the kinematics sections (quarter chord), lifting-line wake.
+    def _section_inflow(self, targets=None):
+        """Wake inflow (N, M, 3) at the kinematics sections (quarter chord) or at targets (N, M, 3).
 
         Choice: near + far wakes of all blades with the age-0 markers moved from the trailing edge
         to the quarter-chord line (bound vortex + trailed legs over the chord, Weissinger); the
@@ -208,16 +208,32 @@ class FreeWakeInflow(InflowModel):
         """
         g, w = self.geometry, self.wake
         n, nb = g.n_azimuth, self.rotor.n_blades
-        out = np.zeros((n, g.section_qc_m.shape[1], 3))
+        targets = g.section_qc_m if targets is None else targets
+        out = np.zeros(targets.shape)
         for i in range(n // nb):
             steps = self._instant(i)
             parts = [w.segments(s, row0=g.quarter_chord_m[s]) for s in steps]
             segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.core_m)
-            tgt = np.stack([g.section_qc_m[s] for s in steps])
+            tgt = np.stack([targets[s] for s in steps])
             vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):
                 out[s] = vel[k]
         return out
+
+    def lifting_line_loads(self):
+        """Kutta-Joukowski strip forces F = rho mu (V_rel x dl) on blade 1's bound segments and the
+        rotor thrust (N, along z) and induced power (W): P_i = -sum F . (u_wake + V_inf)."""
+        g, rotor = self.geometry, self.rotor
+        qc = g.quarter_chord_m
+        mid = 0.5 * (qc[:, 1:] + qc[:, :-1])
+        dl = qc[:, 1:] - qc[:, :-1]
+        u = self._section_inflow(mid)
+        v_sec = (np.roll(mid, -1, axis=0) - np.roll(mid, 1, axis=0)) / (2 * g.dt_s)
+        v_rel = rotor.v_inf + u - v_sec
+        force = rotor.density_kg_m3 * self.wake.mu[..., None] * np.cross(v_rel, dl)
+        thrust = rotor.n_blades * force[..., 2].sum(1).mean()
+        power = -rotor.n_blades * (force * (u + rotor.v_inf)).sum((1, 2)).mean()
+        return dict(force_n=force, thrust_n=float(thrust), induced_power_w=float(power), inflow_m_s=u)
 
     # ---- outputs -----------------------------------------------------------------------------
     def surface_pressure(self, kinematics=None) -> SurfacePressureData:
