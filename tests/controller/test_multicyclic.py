@@ -151,3 +151,18 @@ def test_reset_restarts_the_loop():
     c.reset()
     assert c.step_index == 0 and np.all(c.u == 0)
     assert np.allclose(c.step(z0).u_rad, u1)
+
+
+def test_twist_limit_covers_free_torsion_modes():
+    """With an inverse attached the limit also holds the predicted response of the uncommanded third mode."""
+    from bvi_atr_controller.inverse import TorsionInverse
+    from bvi_atr_controller.synthetic import synthetic_torsion_operator
+    inv = TorsionInverse(synthetic_torsion_operator(n_psi=180, n_modes=3))
+    z0, t = plant()
+    free = Controller(t, 1.0, 1e2, limits=NO_LIMITS, inverse=inv).step(z0).u_rad
+    peak3 = np.abs(inv.modal_increment(free)[:, 2]).max()
+    limit = 0.5 * peak3
+    r = Controller(t, 1.0, 1e2, limits=SafetyLimits(max_twist_rad=limit), inverse=inv).step(z0)
+    assert r.limited and np.abs(inv.modal_increment(r.u_rad)).max() <= limit * (1 + 1e-9)
+    res = inv.solve(r.u_rad)
+    assert np.allclose(inv.modal_increment(r.u_rad), res.modal_rad - inv.solve(np.zeros(8)).modal_rad, atol=1e-12)

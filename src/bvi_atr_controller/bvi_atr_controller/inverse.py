@@ -116,12 +116,14 @@ class TorsionInverse:
         # affine map: torque = t0 + G u (exact: the operator is linear)
         inc = basis(self.azimuth_rad, window)  # (N, n_u)
         s = coordinate_matrix(window)
-        cols = []
+        cols, qcols = [], []
         for j in range(window.n_controls):
             qc = np.outer(inc[:, j], s[:, j])  # (N, n_c)
             res = self._solve(qc, forcing=False)
             cols.append(res.torque_nm.reshape(-1))
+            qcols.append(res.modal_rad.reshape(-1))
         self._g = np.array(cols).T  # (2 N, n_u)
+        self._gq = np.array(qcols).T  # (N n, n_u): increments of all coordinates, free modes included
         base = self._solve(self._baseline[:, :n_c], forcing=True)
         self.baseline_residual = base
         self._t0 = base.torque_nm.reshape(-1) if include_baseline_residual else np.zeros(2 * self.n_psi)
@@ -163,6 +165,10 @@ class TorsionInverse:
     def torque_nm(self, u_rad):
         """(2, N_psi) torque histories for u (the per-step hot path: one (2N x 8) product)."""
         return (self._t0 + self._g @ check_u(u_rad, self.window)).reshape(2, self.n_psi)
+
+    def modal_increment(self, u_rad):
+        """(N_psi, n) increment of every torsion coordinate for u: commanded ones and the free modes' response."""
+        return (self._gq @ check_u(u_rad, self.window)).reshape(self.n_psi, self.n)
 
     def solve(self, u_rad) -> InverseResult:
         """Full solve (torques, generalized torques, modal response) for u, independent of the affine map."""

@@ -122,7 +122,12 @@ class Controller:
 
     # --- helpers ---
     def _twist_samples(self, u):
-        return (self._twist_basis @ (self._coord * u).T).reshape(-1)
+        """Increments of the commanded coordinates on a fine window grid, plus every coordinate's increment
+        (free higher modes included) on the operator grid when the inverse provides it."""
+        fine = (self._twist_basis @ (self._coord * u).T).reshape(-1)
+        if self.inverse is not None and hasattr(self.inverse, "modal_increment"):
+            return np.concatenate([fine, self.inverse.modal_increment(u).reshape(-1)])
+        return fine
 
     def twist_peak_rad(self, u) -> float:
         return float(np.max(np.abs(self._twist_samples(u))))
@@ -136,7 +141,7 @@ class Controller:
         du = u_new - u_start
         if self.twist_peak_rad(u_new) > self.limits.max_twist_rad:
             s_t = feasible_fraction(self._twist_samples(u_start), self._twist_samples(du), self.limits.max_twist_rad)
-            notes.append(f"twist peak {np.rad2deg(self.twist_peak_rad(u_new)):.4f} deg > limit "
+            notes.append(f"twist peak (torsion coordinates) {np.rad2deg(self.twist_peak_rad(u_new)):.4f} deg > limit "
                          f"{np.rad2deg(self.limits.max_twist_rad):.4f} deg")
             s = min(s, s_t)
         if self.inverse is not None and np.isfinite(self.limits.max_torque_nm):

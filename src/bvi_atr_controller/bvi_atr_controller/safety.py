@@ -12,7 +12,7 @@ class SafetyError(ValueError):
 class SafetyLimits:
     """Limits applied to each new command; inf disables one."""
 
-    max_twist_rad: float = np.deg2rad(1.0)  # peak |increment| of each torsional coordinate in the window
+    max_twist_rad: float = np.deg2rad(1.0)  # peak |increment| of each torsional coordinate (free modes too, with an inverse)
     max_torque_nm: float = np.inf  # peak |torque| of each actuator over the revolution
     max_cost_increase: float = 1.5  # J_n > factor * J_{n-1} -> the step is halved
     max_halvings: int = 4

@@ -14,7 +14,7 @@ convergence:
   dj_tol_rel: 1.0e-3          # |J_n - J_(n-1)| / J_(n-1)
   max_steps: 30
 safety:
-  max_twist_deg: 1.0          # peak |increment| of each commanded coordinate in the window
+  max_twist_deg: 1.0          # peak |increment| of every torsion coordinate (free higher modes too, via the inverse)
   max_torque_nm: 300.0        # peak |torque| per actuator; no published value: the paper's Table 2 u needs about 120 N m (hart2 cases)
   max_cost_increase: 1.5      # a measured J above this factor x the previous one halves the step
   max_halvings: 4
