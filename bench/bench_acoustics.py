@@ -73,6 +73,14 @@ def _run(quick):
     cpu_mic = _median_cpu_s(lambda: compute_pressure(src, mic), rep)
     rows.append(dict(name="controller mic, one revolution, CPU time (all threads)", value=cpu_mic * 1e3, unit="ms",
                      note=f"wall on an idle machine >= CPU / threads = {cpu_mic / numba.get_num_threads() * 1e3:.1f} ms"))
+    n_thr = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        cpu_1 = _median_cpu_s(lambda: compute_pressure(src, mic), rep)
+    finally:
+        numba.set_num_threads(n_thr)
+    rows.append(dict(name="controller mic, one revolution, CPU time with 1 thread", value=cpu_1 * 1e3, unit="ms",
+                     note="the work itself (no spin-waiting), least sensitive to other jobs on the machine"))
     pts = plane.points_m()
     t_pl_rad = _median_s(lambda: radiate(kin, pts, *args, periodic=True, period_s=src.period_s), 1 if quick else 3)
     evals = pts.shape[0] * src.n_panels * n_tau
