@@ -166,6 +166,11 @@ class TorsionInverse:
         """(2, N_psi) torque histories for u (the per-step hot path: one (2N x 8) product)."""
         return (self._t0 + self._g @ check_u(u_rad, self.window)).reshape(2, self.n_psi)
 
+    @property
+    def modal_increment_matrix(self):
+        """(N_psi n, n_u): flattened modal_increment(u) = this @ u."""
+        return self._gq
+
     def modal_increment(self, u_rad):
         """(N_psi, n) increment of every torsion coordinate for u: commanded ones and the free modes' response."""
         return (self._gq @ check_u(u_rad, self.window)).reshape(self.n_psi, self.n)

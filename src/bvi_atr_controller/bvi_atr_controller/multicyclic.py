@@ -112,8 +112,14 @@ class Controller:
         self.du_tol_rad, self.dj_tol_rel = float(du_tol_rad), float(dj_tol_rel)
         self.limits, self.inverse = limits, inverse
         # increment samples for the twist limit: 241 points over the window
-        self._twist_basis = basis(window.start_rad + np.linspace(0, window.width_rad, 241), window)
-        self._coord = coordinate_matrix(window)
+        fine = basis(window.start_rad + np.linspace(0, window.width_rad, 241), window)
+        coord = coordinate_matrix(window)
+        rows = [fine * coord[m] for m in range(window.n_coordinates)]
+        # twist samples = A u: commanded coordinates on a fine window grid, plus every coordinate's increment
+        # (free higher modes included) on the operator grid when the inverse provides it
+        if inverse is not None and hasattr(inverse, "modal_increment_matrix"):
+            rows.append(inverse.modal_increment_matrix)
+        self._twist_matrix = np.vstack(rows)
         self.u = np.zeros(self.n_u) if u0 is None else check_u(u0, window).copy()
         self.step_index = 0
         self._ref = None  # (u, z, J) of the last accepted measurement
@@ -122,12 +128,7 @@ class Controller:
 
     # --- helpers ---
     def _twist_samples(self, u):
-        """Increments of the commanded coordinates on a fine window grid, plus every coordinate's increment
-        (free higher modes included) on the operator grid when the inverse provides it."""
-        fine = (self._twist_basis @ (self._coord * u).T).reshape(-1)
-        if self.inverse is not None and hasattr(self.inverse, "modal_increment"):
-            return np.concatenate([fine, self.inverse.modal_increment(u).reshape(-1)])
-        return fine
+        return self._twist_matrix @ u
 
     def twist_peak_rad(self, u) -> float:
         return float(np.max(np.abs(self._twist_samples(u))))
