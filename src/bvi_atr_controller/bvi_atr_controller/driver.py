@@ -22,13 +22,18 @@ def ensure_database(cfg, evaluate, plant_key: str, path=None, progress=None) -> 
     existing = None
     if path.with_suffix(".json").exists():
         existing = Database.load(path)
-        try:
-            existing.require(cases)
-            if (existing.plant_key, existing.model) == (plant_key, cfg.model):
-                return existing
-        except DatabaseError as exc:
+        if (existing.plant_key, existing.model) != (plant_key, cfg.model):
             if progress:
-                progress(f"{exc}: evaluating the missing cases")
+                progress(f"{path}: database is for plant {existing.plant_key!r} model {existing.model!r}, not "
+                         f"{plant_key!r} {cfg.model!r}: generating a new one (the file is replaced)")
+            existing = None
+        else:
+            try:
+                existing.require(cases)
+                return existing
+            except DatabaseError as exc:
+                if progress:
+                    progress(f"{exc}: evaluating the missing cases")
     line = (lambda p: progress(p.line())) if progress else None
     db = run_database(evaluate, cases, line, plant_key=plant_key, model=cfg.model, existing=existing,
                       meta={"design": cfg.design.to_dict(), "config": cfg.source})
