@@ -72,7 +72,7 @@ def _run(quick):
                      note=f"target < {REVOLUTION_S * 1e3:.1f} ms (one revolution); ratio {t_mic / REVOLUTION_S:.2f}"))
     cpu_mic = _median_cpu_s(lambda: compute_pressure(src, mic), rep)
     rows.append(dict(name="controller mic, one revolution, CPU time (all threads)", value=cpu_mic * 1e3, unit="ms",
-                     note=f"wall on an idle machine >= CPU / threads = {cpu_mic / numba.get_num_threads() * 1e3:.1f} ms"))
+                     note="sum over threads, includes the OpenMP layer's spin-waiting"))
     n_thr = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
