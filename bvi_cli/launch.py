@@ -5,6 +5,7 @@ summary); it does no physics.
 """
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -114,7 +115,6 @@ def launch(args, case_file: Path, quick: bool) -> int:
     print(f"bvi {('demo --quick' if quick else 'run')}: case {case.name} ({case_file}), model {args.model}, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}), "
           f"nodes {','.join(nodes)}" + (f", bag {bag}" if bag else ""), flush=True)
-    import os
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                            "FASTDDS_BUILTIN_TRANSPORTS")})
     verbose = args.verbose
@@ -161,7 +161,10 @@ def launch(args, case_file: Path, quick: bool) -> int:
             children["controller"] = Child("controller", node_command("bvi_atr_controller.node",
                                                                       [PARAMS["controller"]], ctrl), env, on_line)
         if args.view:
-            children["view"] = Child("view", [sys.executable, "-m", "bvi_cli.view", "--live"], env, on_line)
+            view = [sys.executable, "-m", "bvi_cli.view", "--live"]
+            if not os.environ.get("DISPLAY"):
+                view += ["--save", str((bag.parent / f"{bag.name}_live.rrd") if bag else ROOT / "bvi_live.rrd")]
+            children["view"] = Child("view", view, env, on_line)
         for name, child in children.items():
             print(f"started {name} (pid {child.pid})", flush=True)
         from .processes import ros_init

@@ -18,7 +18,8 @@ from bvi_cli.processes import declare, node_main
 PARAMETERS = [
     ("observers_file", "", "observer YAML (microphones, planes); empty = the package's config/observers.yaml", None),
     ("plane", "", "noise-map plane name in the observer file; empty = its default_plane", None),
-    ("noise_map_every", 10, "publish /acoustics/noise_map every k revolutions (k >= 1)", (1, 100000)),
+    ("noise_map_every", 10, "publish /acoustics/noise_map when k revolutions have passed since the last map",
+     (1, 100000)),
     ("noise_map_on_new_command", True, "also map the first revolution of every new control step", None),
     ("map_n_x", 0, "override the plane's n_x (0 = the file's)", (0, 401)),
     ("map_n_y", 0, "override the plane's n_y (0 = the file's)", (0, 401)),
@@ -48,7 +49,7 @@ class AcousticsNode:
         self.info = None
         self.plane = None
         self._last = None  # (digest, control_step, results) to reuse identical revolutions
-        self._last_map_step = None
+        self._last_map_step = self._last_map_rev = None
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         self.pub_signals = self.node.create_publisher(T("MicrophoneSignals"), "/acoustics/mic_signals",
                                                       topic_qos("/acoustics/mic_signals"))
@@ -116,7 +117,8 @@ class AcousticsNode:
                                          max_resolved_harmonic=signals.max_resolved_harmonic, **common), t_sim))
         mic_s = time.perf_counter() - t0
         new_step = msg.control_step != self._last_map_step
-        if msg.revolution % self.p["noise_map_every"] == 0 or (self.p["noise_map_on_new_command"] and new_step):
+        due = self._last_map_rev is None or msg.revolution >= self._last_map_rev + self.p["noise_map_every"]
+        if due or (self.p["noise_map_on_new_command"] and new_step):
             self._publish_map(msg, source, t_sim)
         self.node.get_logger().info(
             f"revolution {msg.revolution} (control step {msg.control_step}): BVISPL {bvi[0]:.2f} dB, "
@@ -132,7 +134,7 @@ class AcousticsNode:
                                         control_step=msg.control_step, plane_z_m=self.plane.plane_z_m,
                                         x_m=self.plane.x_m, y_m=self.plane.y_m, bvispl_db=bvi, oaspl_db=oa),
                                    t_sim))
-        self._last_map_step = msg.control_step
+        self._last_map_step, self._last_map_rev = msg.control_step, msg.revolution
 
     def run(self, stop):
         import rclpy

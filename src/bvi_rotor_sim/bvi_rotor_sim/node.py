@@ -4,9 +4,11 @@ and /clock (simulated time); /atr/torque_command applied from the next revolutio
     python -m bvi_rotor_sim.node --ros-args --params-file src/bvi_rotor_sim/config/rotor_sim.params.yaml
 A thin adapter over bvi_rotor_sim.case.load_case and bvi_rotor_sim.solver.solve_rotor.
 Choice: the solver returns the periodic (steady) response to a torque law, so the node solves once per
-new command (warm start from the previous solution) and publishes that periodic revolution at every
-revolution tick until the next command: the physics is identical and the loop is not paced by
-re-solving the same periodic state. Without a controller it keeps running on the last command.
+new command (warm start from the baseline) and publishes that periodic revolution as /rotor/blade_state
+at every revolution tick until the next command: the physics is identical and the loop is not paced by
+re-solving the same periodic state. /rotor/surface_pressure (MBs) goes out on the first revolution of
+each new solution and every `surface_every` revolutions (identical data in between would only fill the
+bag). Without a controller it keeps running on the last command.
 """
 import sys
 import time
@@ -25,6 +27,8 @@ PARAMETERS = [
     ("inflow", "free_wake", "wake model; free_wake (the BEM) gives the surface pressure",
      ("free_wake", "uniform", "drees")),
     ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
+    ("surface_every", 10, "surface pressure on the first revolution of each new solution and every k-th one",
+     (1, 1_000_000)),
 ]
 
 
@@ -75,6 +79,7 @@ class RotorSimNode:
         self.torque_nm = None
         self.solution = None
         self.baseline = None
+        self._fresh = False
         self.revolution = 0
         self.period_s = 2 * np.pi / self.case.omega_rad_s
         self.exit_code = 0
@@ -98,6 +103,7 @@ class RotorSimNode:
 
     def _solve(self, torque_nm):
         from bvi_rotor_sim.solver import solve_rotor
+        self._fresh = True  # the next published revolution carries the new surface pressure
         t0 = time.perf_counter()
         solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
                                inflow=self._inflow())
@@ -126,7 +132,10 @@ class RotorSimNode:
                      n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s)
         self.pub_state.publish(stamp(state, t_sim))
         surface = getattr(solution, "surface", None)
-        if surface is not None and self.p["publish_surface"]:
+        fresh = self._fresh
+        self._fresh = False
+        due = fresh or self.revolution % self.p["surface_every"] == 0
+        if surface is not None and self.p["publish_surface"] and due:
             msg = fill(T("SurfacePressure")(), surface, revolution=self.revolution, control_step=self.step,
                        n_azimuth=surface.n_azimuth)
             self.pub_surface.publish(stamp(msg, t_sim))

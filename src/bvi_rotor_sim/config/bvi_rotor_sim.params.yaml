@@ -7,3 +7,4 @@ bvi_rotor_sim:
     max_revolutions: 0            # 0 = run until stopped
     inflow: free_wake             # free_wake (BEM, gives the surface pressure) | uniform | drees
     publish_surface: true
+    surface_every: 10             # surface pressure on the first revolution of a new solution and every k-th

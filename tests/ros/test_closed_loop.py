@@ -1,0 +1,54 @@
+"""`bvi.py demo --quick` on the real cores (rotor simulator with the free-wake BEM, FW-H acoustics,
+identification farmed to two workers, multicyclic control), then the bag it wrote read back.
+
+Slow: its wall time is that of the coarse free-wake solves (identification cases + control steps);
+it runs when BVI_RUN_CLOSED_LOOP=1 (the plumbing of the same processes is covered in test_loop.py).
+"""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import requires_ros
+from tests.ros.helpers import CONTRACT, ROOT, counts_mcap_ros2, counts_rosbags, rerun_mcap_check
+
+pytestmark = [requires_ros, pytest.mark.ros, pytest.mark.slow,
+              pytest.mark.skipif(os.environ.get("BVI_RUN_CLOSED_LOOP") != "1",
+                                 reason="set BVI_RUN_CLOSED_LOOP=1: minutes to hours, set by the free-wake solve time")]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("demo")
+    bag = tmp / "bag"
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env.setdefault("ROS_DOMAIN_ID", "42")
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "demo", "--quick", "--bag", str(bag)], env=env,
+                       capture_output=True, text=True, timeout=int(os.environ.get("BVI_CLOSED_LOOP_TIMEOUT_S", "7200")))
+    (tmp / "demo.log").write_text(r.stdout + r.stderr)
+    return {"rc": r.returncode, "out": r.stdout + r.stderr, "bag": bag}
+
+
+def test_quick_demo_runs_and_reduces_the_cost(demo):
+    assert demo["rc"] == 0, demo["out"][-4000:]
+    s = json.loads((demo["bag"] / "summary.json").read_text())
+    assert s["outcome"] == "finished"
+    assert s["control_steps"] >= 1
+    for key in ("baseline_bvispl_db", "final_bvispl_db", "plane_bvispl_db_max_reduction"):
+        assert key in s, s
+    # the law minimises J: the settled final command has a lower J than the uncontrolled first step
+    assert s["final_cost"] < s["cost_history"][0], s
+    assert "control step 1" in demo["out"] and "identification case" in demo["out"]
+
+
+def test_quick_demo_bag_read_back(demo):
+    counts, _ = counts_mcap_ros2(demo["bag"] / "bag_0.mcap")
+    assert all(counts[t] >= 1 for t in CONTRACT), counts
+    rosbags = counts_rosbags(demo["bag"])
+    assert {t: rosbags[t] for t in CONTRACT} == {t: counts[t] for t in CONTRACT}
+    assert rerun_mcap_check(demo["bag"] / "bag_0.mcap").returncode == 0
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "replay", str(demo["bag"])], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
