@@ -77,10 +77,14 @@ def _run(quick):
     numba.set_num_threads(1)
     try:
         cpu_1 = _median_cpu_s(lambda: compute_pressure(src, mic), rep)
+        obs8 = np.repeat(mic, 8, axis=0)
+        cpu_k = _median_cpu_s(lambda: radiate(kin, obs8, *args, periodic=True, period_s=src.period_s), rep)
     finally:
         numba.set_num_threads(n_thr)
     rows.append(dict(name="controller mic, one revolution, CPU time with 1 thread", value=cpu_1 * 1e3, unit="ms",
                      note="the work itself (no spin-waiting), least sensitive to other jobs on the machine"))
+    rows.append(dict(name="F1A kernel throughput, 1 thread, CPU time", value=8 * src.n_panels * n_tau / cpu_k / 1e6,
+                     unit="M source-observer evaluations/s", note="emission + cubic deposit per evaluation"))
     pts = plane.points_m()
     t_pl_rad = _median_s(lambda: radiate(kin, pts, *args, periodic=True, period_s=src.period_s), 1 if quick else 3)
     evals = pts.shape[0] * src.n_panels * n_tau
