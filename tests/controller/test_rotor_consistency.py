@@ -14,9 +14,9 @@ from bvi_atr_controller.inverse import TorsionInverse  # noqa: E402
 U = np.deg2rad([-0.229, 0.001, 0.024, 0.035, 0.144, -0.048, 0.042, -0.002])  # paper Table 2
 
 
-@pytest.fixture(scope="module")
-def coarse():
-    case = load_case(COARSE_CASE)
+@pytest.fixture(scope="module", params=[2, 3], ids=["2-torsion-modes", "3-torsion-modes"])
+def coarse(request):
+    case = load_case(COARSE_CASE).replace(n_torsion_modes=request.param)
     base = solver.solve_rotor(case, model="torsion_only")
     assert base.converged
     return case, base, torsion_operator(case, base)
@@ -36,6 +36,8 @@ def test_inverse_torques_reproduce_commanded_torsion(coarse, trim):
     _, inside = window_coordinate(op.psi_rad, WindowSpec())
     amp = np.abs(base.torsion_modal[:, :2]).max()
     assert np.abs(dq[~inside, :2]).max() <= 0.02 * amp
+    if op.mass.shape[1] < 3:
+        return
     # free third torsion mode: the inverse predicted its response (re-trim moves it by ~1e-4 of the increment)
     pred = inv.solve(U).modal_rad[:, 2:]
     assert np.abs(pred - sol.torsion_modal[:, 2:]).max() <= 1e-3 * np.abs(pred - base.torsion_modal[:, 2:]).max()

@@ -45,7 +45,7 @@ section:                          # uniform along the flexible span; tuned to Ta
 structure:
   n_flap_modes: 4
   n_lag_modes: 3
-  n_torsion_modes: 3
+  n_torsion_modes: 2  # the paper controls and models the first two torsion modes; a 3rd (25/rev) would sit on the 24/rev control harmonic
   n_quadrature: 40
 discretisation:
   n_azimuth: 180
