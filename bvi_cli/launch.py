@@ -39,7 +39,8 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--view", action="store_true", help="stream to rerun while running (view.py --live)")
     ap.add_argument("--model", choices=("full", "torsion_only"), default="torsion_only")
     ap.add_argument("--nodes", default=",".join(NODES),
-                    help=f"comma-separated subset of {','.join(NODES)} (others may run on another host)")
+                    help=f"comma-separated subset of {','.join(NODES)}; the others may run on another host "
+                         "(then export the same ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET on both)")
     ap.add_argument("--workers", type=int, default=2, help="identification worker processes (default 2)")
     ap.add_argument("--max-steps", type=int, default=0, help="control step limit (0 = controller config)")
     ap.add_argument("--settling", type=int, default=1, help="settling revolutions after each command")
@@ -173,7 +174,8 @@ def launch(args, case_file: Path, quick: bool) -> int:
         monitor = Monitor()
         executor = SingleThreadedExecutor()
         executor.add_node(monitor.node)
-        result = _supervise(monitor, executor, children, stop, timeout_s, t_start, args.keep_going)
+        result = _supervise(monitor, executor, children, stop, timeout_s, t_start, args.keep_going,
+                            _step_limit(args, overrides))
     finally:
         t_stop = time.perf_counter()
         for name in ["controller", "acoustics", "rotor", "view"] + [n for n in children if n.startswith("worker")] \
@@ -197,7 +199,17 @@ def launch(args, case_file: Path, quick: bool) -> int:
     return 0 if result["outcome"] in ("finished", "running") else 1
 
 
-def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going) -> dict:
+def _step_limit(args, overrides) -> int:
+    if args.max_steps:
+        return args.max_steps
+    try:
+        from bvi_atr_controller.config import load_config
+        return load_config(args.controller_config or None, overrides).max_steps
+    except Exception:  # the controller node reports a bad config itself
+        return 0
+
+
+def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max_steps=0) -> dict:
     """Spin the monitor until the controller finishes (and the final noise map arrives), a fault,
     a dead node, a timeout or SIGINT; print progress meanwhile."""
     seen_status, last_beat, finished_at = 0, 0.0, None
@@ -221,7 +233,9 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going) -> 
                     steps = [s for s in monitor.status if s.state not in ("identifying", "settling", "finished")]
                     per = (elapsed - t_ident_end) / max(1, len(steps))
                     print(f"[{_fmt_s(elapsed)}] control step {st.control_step} at revolution {monitor.revolution}: "
-                          f"J {st.cost:.5g}, state {st.state}, {st.message[:90]}; ~{per:.1f} s per step", flush=True)
+                          f"J {st.cost:.5g}, state {st.state}, {st.message[:90]}; ~{per:.1f} s per step" +
+                          (f", at most ~{_fmt_s(per * max(0, max_steps - st.control_step))} left" if max_steps else ""),
+                          flush=True)
             if st.state == "fault":
                 outcome, detail = "fault", st.message
             if st.state == "finished" and finished_at is None:

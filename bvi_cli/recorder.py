@@ -8,6 +8,7 @@ so a SIGKILL loses only the open chunk: under 1 MiB and under 1 s of messages (a
 message of ~2.5 MB always closes its own chunk). metadata.yaml is rewritten atomically every flush.
 
     python -m bvi_cli.recorder --out DIR [--case NAME] [--topics /a,/b] [--ros-args ...]
+    python -m bvi_cli.recorder --recover DIR     (a killed recorder's bag -> complete MCAP for every reader)
 """
 import argparse
 import json
@@ -286,6 +287,57 @@ def read_bag(path, topics=None):
         yield topic, t, decode(type_name, data)
 
 
+def recover(path) -> dict:
+    """Rewrite the MCAP of a bag whose recorder was killed (no summary/footer) from its readable
+    records, so that every MCAP reader opens it; the original is kept as <file>.truncated.
+    Returns {topic: messages kept}."""
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import CompressionType, Writer
+    file = bag_file(path)
+    bag_dir = file.parent
+    tmp = file.with_suffix(".mcap.recovering")
+    schemas, channels, counts, kept = {}, {}, {}, 0
+    with open(file, "rb") as f, open(tmp, "wb") as out:
+        writer = Writer(out, chunk_size=CHUNK_BYTES, compression=CompressionType.NONE)
+        writer.start(profile="ros2", library="bvi_cli.recorder (recovered)")
+        new_schema, new_channel = {}, {}
+        try:
+            for record in StreamReader(f, skip_magic=False, emit_chunks=False).records:
+                if isinstance(record, Schema):
+                    new_schema[record.id] = writer.register_schema(record.name, record.encoding, record.data)
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    new_channel[record.id] = writer.register_channel(record.topic, record.message_encoding,
+                                                                     new_schema[record.schema_id], record.metadata)
+                    channels[record.id] = (record.topic, schemas[record.schema_id], record.metadata)
+                elif isinstance(record, Message):
+                    writer.add_message(new_channel[record.channel_id], record.log_time, record.data,
+                                       record.publish_time, record.sequence)
+                    topic = channels[record.channel_id][0]
+                    counts[topic] = counts.get(topic, 0) + 1
+                    kept += 1
+        except (McapError, EOFError, ValueError, Exception) as exc:
+            if not _truncation(exc):
+                raise
+        writer.finish()
+    os.replace(file, file.with_suffix(".mcap.truncated"))
+    os.replace(tmp, file)
+    meta_path = bag_dir / "metadata.yaml"
+    if meta_path.is_file():
+        info = yaml.safe_load(meta_path.read_text())
+        b = info["rosbag2_bagfile_information"]
+        for t in b.get("topics_with_message_count", []):
+            t["message_count"] = counts.get(t["topic_metadata"]["name"], 0)
+        b["message_count"] = kept
+        for entry in b.get("files", []):
+            entry["message_count"] = kept
+        b.setdefault("custom_data", {})["recovered"] = "true"
+        meta_path.write_text(yaml.safe_dump(info, sort_keys=False))
+    return counts
+
+
 # --- the recorder node ---
 def default_bag_dir(case_name: str) -> Path:
     from .processes import ROOT
@@ -300,7 +352,17 @@ def main(argv=None) -> int:
     parser.add_argument("--out", help="bag directory (default bags/<timestamp>_<case>/)")
     parser.add_argument("--case", default="run")
     parser.add_argument("--topics", default="", help="comma-separated extra topics")
+    parser.add_argument("--recover", metavar="BAG", help="rewrite the MCAP of a killed recorder's bag and exit")
     args = parser.parse_args(argv[1:])
+    if args.recover:
+        shutdown()
+        try:
+            counts = recover(args.recover)
+        except BagError as exc:
+            print(f"recorder: {exc}", file=sys.stderr)
+            return 2
+        print(f"recorder: recovered {sum(counts.values())} messages on {len(counts)} topics in {args.recover}")
+        return 0
     bag_dir = Path(args.out) if args.out else default_bag_dir(args.case)
     try:
         writer = BagWriter(bag_dir)

@@ -65,7 +65,8 @@ def test_bag_read_by_independent_readers(tmp_path, ros_env):
 
 
 def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
-    """SIGKILL while the producer idles: every message published >= 1 s before is readable."""
+    """SIGKILL while the producer idles: every message published >= 1 s before is readable by our
+    reader as is, and by all three readers after `recorder --recover`."""
     from bvi_cli.recorder import read_bag
     n_rev = 5
     bag = _record(tmp_path, ros_env, n_rev, kill=signal.SIGKILL, pause_s=6.0)
@@ -76,3 +77,12 @@ def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
         got[topic] = got.get(topic, 0) + 1
     assert {t: got.get(t, 0) for t in CONTRACT} == {t: (1 if t == "/rotor/info" else n_rev) for t in CONTRACT}
     assert not (bag / "bag_0.mcap").read_bytes().endswith(b"\x89MCAP0\r\n")  # really unfinished
+    # recovered, every reader opens it with the same messages
+    import subprocess
+    r = subprocess.run([sys.executable, "-m", "bvi_cli.recorder", "--recover", str(bag)], env=ros_env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    expected = {t: got[t] for t in CONTRACT}
+    assert {t: counts_mcap_ros2(bag / "bag_0.mcap")[0][t] for t in CONTRACT} == expected
+    assert {t: counts_rosbags(bag)[t] for t in CONTRACT} == expected
+    assert rerun_mcap_check(bag / "bag_0.mcap").returncode == 0
