@@ -164,3 +164,133 @@ def lattice_segments(markers, gamma):
     b2 = markers[1:, :].reshape(-1, 3)
     g2 = (gq[:, :-1] - gq[:, 1:]).ravel()
     return np.concatenate([a1, a2]), np.concatenate([b1, b2]), np.concatenate([g1, g2])
+
+
+class BlockedLattices:
+    """Vortex lattices split in blocks: direct segments near a target, the block's doublet
+    (vortex-ring dipole, m = sum Gamma A) beyond far_ratio block radii (two-level tree code).
+
+    lattices: list of (markers (J+1, S+1, 3), gamma (J, S)); direct: optional (a, b, g) segments
+    always evaluated directly. far_ratio = 0 disables the far field (all direct).
+    """
+
+    def __init__(self, lattices, core_m, block=(6, 3), far_ratio=3.0, direct=None):
+        cen, rad, mom, a_all, b_all, g_all, start = [], [], [], [], [], [], [0]
+        for markers, gamma in lattices:
+            nj, ns = gamma.shape
+            for j0 in range(0, nj, block[0]):
+                for s0 in range(0, ns, block[1]):
+                    j1, s1 = min(j0 + block[0], nj), min(s0 + block[1], ns)
+                    sub = markers[j0:j1 + 1, s0:s1 + 1]
+                    g = gamma[j0:j1, s0:s1]
+                    a, b, gs = lattice_segments(sub, g)
+                    area = 0.5 * np.cross(sub[1:, 1:] - sub[:-1, :-1], sub[1:, :-1] - sub[:-1, 1:])
+                    c = sub.reshape(-1, 3).mean(0)
+                    cen.append(c)
+                    rad.append(np.sqrt(((sub - c) ** 2).sum(-1).max()))
+                    mom.append((g[..., None] * area).sum((0, 1)))
+                    a_all.append(a)
+                    b_all.append(b)
+                    g_all.append(gs)
+                    start.append(start[-1] + gs.size)
+        if direct is not None and len(direct[2]):
+            a_all.append(np.asarray(direct[0]).reshape(-1, 3))
+            b_all.append(np.asarray(direct[1]).reshape(-1, 3))
+            g_all.append(np.asarray(direct[2]).ravel())
+            cen.append(a_all[-1].mean(0))
+            rad.append(np.inf)
+            mom.append(np.zeros(3))
+            start.append(start[-1] + g_all[-1].size)
+        self.segments = SegmentSet.__new__(SegmentSet)
+        _fill_all(self.segments, np.concatenate(a_all), np.concatenate(b_all), np.concatenate(g_all), core_m)
+        o = self.segments.origin
+        f = np.float32
+        cen = np.array(cen) - o
+        self.cx, self.cy, self.cz = (np.ascontiguousarray(cen[:, k], dtype=f) for k in range(3))
+        far2 = np.where(np.isfinite(rad), (far_ratio * np.array(rad)) ** 2 if far_ratio > 0 else np.inf, np.inf)
+        self.far2 = np.ascontiguousarray(far2, dtype=f)
+        mom = np.array(mom) * _INV_4PI
+        self.mx, self.my, self.mz = (np.ascontiguousarray(mom[:, k], dtype=f) for k in range(3))
+        self.start = np.asarray(start, dtype=np.int64)
+
+    def velocity(self, targets):
+        t = np.asarray(targets, dtype=np.float64).reshape(-1, 3) - self.segments.origin
+        tx, ty, tz = (np.ascontiguousarray(t[:, k], dtype=np.float32) for k in range(3))
+        out = np.zeros((t.shape[0], 3))
+        s = self.segments
+        _blocked_kernel(tx, ty, tz, self.cx, self.cy, self.cz, self.far2, self.mx, self.my, self.mz,
+                        self.start, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
+        return out
+
+
+def _fill_all(obj, a, b, g, core_m):
+    """SegmentSet fields without dropping zero-strength segments (block offsets stay valid)."""
+    obj.origin = a.mean(axis=0)
+    a = a - obj.origin
+    b = b - obj.origin
+    f = np.float32
+    obj.ax, obj.ay, obj.az = (np.ascontiguousarray(a[:, k], dtype=f) for k in range(3))
+    r0 = b - a
+    obj.r0x, obj.r0y, obj.r0z = (np.ascontiguousarray(r0[:, k], dtype=f) for k in range(3))
+    obj.g4pi = np.ascontiguousarray(g * _INV_4PI, dtype=f)
+    obj.core2l2 = np.ascontiguousarray(core_m * core_m * (r0 * r0).sum(axis=1), dtype=f)
+    obj.n = int(g.size)
+
+
+@nb.njit(parallel=True, cache=True, fastmath=True)
+def _blocked_kernel(tx, ty, tz, cx, cy, cz, far2, mx, my, mz, start, ax, ay, az, r0x, r0y, r0z,
+                    g4pi, core2l2, out):
+    n = tx.size
+    nblk = cx.size
+    eps = np.float32(1e-30)
+    three = np.float32(3.0)
+    for i in nb.prange(n):
+        px = tx[i]
+        py = ty[i]
+        pz = tz[i]
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for blk in range(nblk):
+            dx = px - cx[blk]
+            dy = py - cy[blk]
+            dz = pz - cz[blk]
+            d2 = dx * dx + dy * dy + dz * dz
+            if d2 > far2[blk]:
+                # point doublet: u = (3 (m.r) r / r^2 - m) / r^3 (m already over 4 pi)
+                inv = np.float32(1.0) / np.sqrt(d2)
+                inv3 = inv * inv * inv
+                mr = (mx[blk] * dx + my[blk] * dy + mz[blk] * dz) * inv * inv
+                sx += (three * mr * dx - mx[blk]) * inv3
+                sy += (three * mr * dy - my[blk]) * inv3
+                sz += (three * mr * dz - mz[blk]) * inv3
+                continue
+            bx_ = np.float32(0.0)
+            by_ = np.float32(0.0)
+            bz_ = np.float32(0.0)
+            for k in range(start[blk], start[blk + 1]):
+                r1x = px - ax[k]
+                r1y = py - ay[k]
+                r1z = pz - az[k]
+                r2x = r1x - r0x[k]
+                r2y = r1y - r0y[k]
+                r2z = r1z - r0z[k]
+                c_x = r1y * r2z - r1z * r2y
+                c_y = r1z * r2x - r1x * r2z
+                c_z = r1x * r2y - r1y * r2x
+                c2 = c_x * c_x + c_y * c_y + c_z * c_z
+                q1 = r1x * r1x + r1y * r1y + r1z * r1z + eps
+                q2 = r2x * r2x + r2y * r2y + r2z * r2z + eps
+                den = max(c2, core2l2[k]) + eps
+                d1 = r0x[k] * r1x + r0y[k] * r1y + r0z[k] * r1z
+                d2k = r0x[k] * r2x + r0y[k] * r2y + r0z[k] * r2z
+                kk = g4pi[k] * (d1 / np.sqrt(q1) - d2k / np.sqrt(q2)) / den
+                bx_ += kk * c_x
+                by_ += kk * c_y
+                bz_ += kk * c_z
+            sx += bx_
+            sy += by_
+            sz += bz_
+        out[i, 0] = sx
+        out[i, 1] = sy
+        out[i, 2] = sz

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..inflow import InflowModel
 from ..surface import SurfacePressureData
-from .biot_savart import SegmentSet, lattice_segments
+from .biot_savart import BlockedLattices, lattice_segments
 from .geometry import BladeGeometry
 from .morino import MorinoSolver
 from .panels import PanelSet
@@ -83,17 +83,21 @@ class FreeWakeInflow(InflowModel):
         prev_ll = None
         for it in range(st.max_iterations):
             mu_old = self.wake.mu.copy()
+            t1 = time.perf_counter()
             for _ in range(st.bem_sweeps):
                 self._bem_sweep()
+            t2 = time.perf_counter()
             dmu = _rel_rms(self.wake.mu - mu_old, self.wake.mu)
             dx = 0.0
             if st.free_wake:
                 dx = self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation) / rotor.radius_m
+            t3 = time.perf_counter()
             ll = self._section_inflow()
             dll = 1.0 if prev_ll is None else _rel_rms(ll - prev_ll, ll)
             prev_ll = ll
             self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx), d_inflow=float(dll),
-                                     wall_s=time.perf_counter() - t0))
+                                     wall_s=time.perf_counter() - t0, bem_s=t2 - t1, wake_s=t3 - t2,
+                                     inflow_s=time.perf_counter() - t3))
             if self.progress:
                 self.progress(self.history[-1])
             if max(dmu, dx) < st.tolerance and it > 0:
@@ -149,8 +153,7 @@ class FreeWakeInflow(InflowModel):
             self._systems = [self._bem_system(i) for i in range(n // nb)]
         for sysm in self._systems:
             steps = sysm["steps"]
-            segs = [w.segments(s, first_ring=1) for s in steps]
-            far = SegmentSet(*(np.concatenate(x) for x in zip(*segs)), self.core_m)
+            far = self._lattices([w.lattice(s, first_ring=1) for s in steps], self.core_m)
             u_i = far.velocity(sysm["centroid"])
             sigma = ((sysm["v_b"] - rotor.v_inf - u_i) * sysm["normal"]).sum(1)
             phi = sysm["solver"].solve(sigma)
@@ -162,6 +165,11 @@ class FreeWakeInflow(InflowModel):
                 w.mu[s] += st.circulation_relaxation * (mu_new - w.mu[s])
 
     # ---- wake velocities ---------------------------------------------------------------------
+    def _lattices(self, lattices, core_m, direct=None):
+        st = self.settings
+        return BlockedLattices(lattices, core_m, block=(st.block_ages, st.block_span),
+                               far_ratio=st.far_field_ratio, direct=direct)
+
     def _blade_segments(self, s):
         """Blade-1 doublets at step s as vortex rings (body lattice + end caps)."""
         g = self.geometry
@@ -182,10 +190,11 @@ class FreeWakeInflow(InflowModel):
         for i in range(n // nb):
             steps = self._instant(i)
             if st.blade_in_wake == "lifting_line":
-                parts = [w.segments(s, row0=g.quarter_chord_m[s]) for s in steps]
+                segs = self._lattices([w.lattice(s, row0=g.quarter_chord_m[s]) for s in steps], self.sheet_core_m)
             else:
-                parts = [w.segments(s) for s in steps] + [self._blade_segments(s) for s in steps]
-            segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.sheet_core_m)
+                blades = [self._blade_segments(s) for s in steps]
+                segs = self._lattices([w.lattice(s) for s in steps], self.sheet_core_m,
+                                      direct=tuple(np.concatenate(x) for x in zip(*blades)))
             tgt = np.stack([w.markers[s][ages] for s in steps])
             vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):
@@ -212,8 +221,7 @@ class FreeWakeInflow(InflowModel):
         out = np.zeros(targets.shape)
         for i in range(n // nb):
             steps = self._instant(i)
-            parts = [w.segments(s, row0=g.quarter_chord_m[s]) for s in steps]
-            segs = SegmentSet(*(np.concatenate(x) for x in zip(*parts)), self.core_m)
+            segs = self._lattices([w.lattice(s, row0=g.quarter_chord_m[s]) for s in steps], self.core_m)
             tgt = np.stack([targets[s] for s in steps])
             vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):

@@ -35,6 +35,12 @@ class BemSettings:
     # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age.
     wake_velocity_stride: int = 2
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
+    # Biot-Savart of the wake by blocks of block_ages x block_span rings: direct near a target, the
+    # block's ring dipole beyond far_field_ratio block radii (0: all direct). Measured on a default
+    # prescribed wake: 1.1 % RMS velocity error, 3x faster (bench_bem).
+    far_field_ratio: float = 3.0
+    block_ages: int = 6
+    block_span: int = 3
 
     @classmethod
     def coarse(cls, **kw):
@@ -62,6 +68,9 @@ class BemSettings:
                   ("tolerance", self.tolerance > 0.0, "> 0"),
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
                   ("far_factor", self.far_factor >= 2.0, ">= 2"),
+                  ("far_field_ratio", self.far_field_ratio == 0 or self.far_field_ratio >= 2.0, "0 or >= 2"),
+                  ("block_ages", self.block_ages >= 1, ">= 1"),
+                  ("block_span", self.block_span >= 1, ">= 1"),
                   ("blade_in_wake", self.blade_in_wake in ("lifting_line", "panels"), "'lifting_line' or 'panels'")]
         for name, ok, allowed in checks:
             if not ok:

@@ -71,6 +71,14 @@ class PeriodicWake:
             m[0] = row0
         return lattice_segments(m[first_ring:], self.ring_gamma(i)[first_ring:])
 
+    def lattice(self, i, first_ring=0, row0=None):
+        """(markers, gamma) of the wake at step i, rings first_ring.. (row0 replaces age 0)."""
+        m = self.markers[i]
+        if row0 is not None:
+            m = m.copy()
+            m[0] = row0
+        return m[first_ring:], self.ring_gamma(i)[first_ring:]
+
     def near_wake_quads(self, i):
         """Near-wake panel corners (Ns, 4, 3), normal oriented like the upper surface."""
         m = self.markers[i, :2]
