@@ -86,3 +86,22 @@ def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
     assert {t: counts_mcap_ros2(bag / "bag_0.mcap")[0][t] for t in CONTRACT} == expected
     assert {t: counts_rosbags(bag)[t] for t in CONTRACT} == expected
     assert rerun_mcap_check(bag / "bag_0.mcap").returncode == 0
+
+
+def test_republish_rerecords_the_same_bytes(tmp_path, ros_env):
+    """replay --republish puts the bag back on the wire: a second recorder gets the same CDR bytes."""
+    import subprocess
+    from bvi_cli.recorder import read_messages
+    bag = _record(tmp_path, ros_env, 4)
+    bag2 = tmp_path / "bag2"
+    rec = start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag2)], ros_env, tmp_path / "rec2.log")
+    assert wait_for_line(tmp_path / "rec2.log", "recorder: writing", 30)
+    time.sleep(2.0)
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "replay", str(bag), "--republish", "--rate", "5"],
+                       env=ros_env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    time.sleep(2.0)
+    assert stop(rec) == 0
+    original = sorted((t, bytes(d)) for t, _, _, d in read_messages(bag) if t in CONTRACT)
+    again = sorted((t, bytes(d)) for t, _, _, d in read_messages(bag2) if t in CONTRACT)
+    assert again == original
