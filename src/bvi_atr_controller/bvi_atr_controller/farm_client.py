@@ -16,6 +16,26 @@ from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, messag
 from .database import Database, DatabaseError, Progress, case_key
 
 
+def core_code_digest() -> str:
+    """sha256 of the three cores' Python sources (not the ROS adapters)."""
+    import hashlib
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[3]
+    h = hashlib.sha256()
+    for pkg in ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller"):
+        for f in sorted((root / "src" / pkg / pkg).rglob("*.py")):
+            if f.name not in ("node.py", "worker_node.py", "farm_client.py"):
+                h.update(f.relative_to(root).as_posix().encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def wire_key(plant_key: str) -> str:
+    """The plant key plus the cores' code digest: what a request carries and a worker checks, and what
+    keys the database (choice: a worker running other code, or a changed solver, must not be mixed in)."""
+    return f"{plant_key}@code-{core_code_digest()}"
+
+
 class FarmError(RuntimeError):
     """No worker, a worker refused a case, or a case failed on every worker."""
 
@@ -175,12 +195,12 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     if serial:
         evaluate, key, _ = build_plant(a.plant, cfg, a.case)
-        db = run_database(evaluate, cases, line, plant_key=key, model=cfg.model,
+        db = run_database(evaluate, cases, line, plant_key=wire_key(key), model=cfg.model,
                           meta={"design": cfg.design.to_dict()})
     else:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        key = plant_key(a.plant, cfg, a.case)
+        key = wire_key(plant_key(a.plant, cfg, a.case))
         node = rclpy.create_node("bvi_farm_client")
         executor = SingleThreadedExecutor()
         executor.add_node(node)

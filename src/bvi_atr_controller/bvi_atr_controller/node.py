@@ -33,7 +33,8 @@ PARAMETERS = [
 
 
 def database_stem(plant_key: str, model: str, design: dict) -> Path:
-    """Cache path keyed by every input of the database: plant key (case, model, acoustics), design."""
+    """Cache path keyed by every input of the database: the plant key (whole case, model, window,
+    microphone, inverse and FW-H options, and the cores' code: see farm_client.wire_key), the design."""
     blob = json.dumps({"plant": plant_key, "model": model, "design": design}, sort_keys=True)
     return ROOT / "cache" / "identification" / hashlib.sha256(blob.encode()).hexdigest()[:20]
 
@@ -95,7 +96,9 @@ class ControllerNode:
         from .identification import identify
         self._status("identifying", "building the plant (baseline rotor solution, torsion inverse)")
         t0 = time.perf_counter()
+        from .farm_client import wire_key
         _, key, inverse = build_plant(self.p["plant"], self.cfg, self.p["case_file"] or None)
+        key = wire_key(key)
         self._log(f"plant {key}: ready in {time.perf_counter() - t0:.1f} s")
         cases = self.cfg.design.cases()
         stem = Path(self.p["database"]) if self.p["database"] else database_stem(key, self.cfg.model,

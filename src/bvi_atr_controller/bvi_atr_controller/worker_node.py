@@ -43,7 +43,9 @@ class WorkerNode:
         except ConfigError as exc:
             raise ParameterError(f"parameter 'config_file': {exc}") from None
         try:
-            self.evaluate, self.key, _ = build_plant(self.p["plant"], cfg, self.p["case_file"] or None)
+            from .farm_client import wire_key
+            self.evaluate, key, _ = build_plant(self.p["plant"], cfg, self.p["case_file"] or None)
+            self.key = wire_key(key)
         except ValueError as exc:  # CaseError and friends are ValueErrors naming file/key/value
             raise ParameterError(f"parameter 'case_file': {exc}") from None
         self.model = cfg.model
