@@ -198,19 +198,23 @@ def republish(bag, rate: float) -> int:
     ros_init([sys.argv[0]])
     stop = stop_event()
     node = rclpy.create_node("bvi_replay")
-    pubs = {}
+    # the contract's publishers up front, then a moment for subscribers to match them
+    pubs = {t: node.create_publisher(message_class(ty), t, qos(kind)) for t, (ty, kind) in TOPICS.items()}
+    pubs[CLOCK_TOPIC[0]] = node.create_publisher(message_class(CLOCK_TOPIC[1]), CLOCK_TOPIC[0], qos("clock"))
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end and min(p.get_subscription_count() for p in pubs.values()) < 1:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    time.sleep(0.5)
     t_bag0 = t_wall0 = None
     n = 0
     for topic, type_name, t_ns, data in read_messages(bag):
         if stop.is_set():
             break
         if topic not in pubs:
-            kind = TOPICS[topic][1] if topic in TOPICS else ("clock" if topic == CLOCK_TOPIC[0] else "stream")
-            pubs[topic] = node.create_publisher(message_class(type_name), topic, qos(kind))
+            pubs[topic] = node.create_publisher(message_class(type_name), topic, qos("stream"))
+            time.sleep(0.5)
         if t_bag0 is None:
             t_bag0, t_wall0 = t_ns, time.monotonic()
-            time.sleep(1.0)  # let subscribers discover the publishers
-            t_wall0 = time.monotonic()
         wait = (t_ns - t_bag0) * 1e-9 / rate - (time.monotonic() - t_wall0)
         if wait > 0:
             time.sleep(wait)
