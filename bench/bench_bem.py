@@ -9,7 +9,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "bvi_rotor_sim"))
 
-from bvi_rotor_sim.bem.biot_savart import SegmentSet, induced_velocity_textbook  # noqa: E402
+from bvi_rotor_sim.bem.biot_savart import BlockedLattices, SegmentSet, induced_velocity_textbook  # noqa: E402
 from bvi_rotor_sim.bem.free_wake import FreeWakeInflow  # noqa: E402
 from bvi_rotor_sim.bem.rigid import rigid_kinematics  # noqa: E402
 from bvi_rotor_sim.bem.settings import BemRotor, BemSettings  # noqa: E402
@@ -18,8 +18,8 @@ from bvi_rotor_sim.bem.settings import BemRotor, BemSettings  # noqa: E402
 ROTOR = BemRotor(4, 2.0, 0.121, 0.44, 109.12, (32.736, 0.0, 3.0945), 1.2055, 341.7)
 
 
-def _kin(n):
-    return rigid_kinematics(ROTOR, n, collective_rad=np.radians(4.5), cyclic_cos_rad=np.radians(1.5),
+def _kin(n, collective_deg=4.5):
+    return rigid_kinematics(ROTOR, n, collective_rad=np.radians(collective_deg), cyclic_cos_rad=np.radians(1.5),
                             cyclic_sin_rad=np.radians(-1.5), twist_rad=np.radians(-8.0),
                             precone_rad=np.radians(2.5), thrust_n=3300.0)
 
@@ -69,6 +69,26 @@ def run(quick: bool = True):
         dict(name="coarse_prescribed_wake_solve", value=t_coarse, unit="s",
              note=f"6+6 x 8, 72 steps, 1 spiral, {len(fw.history)} iterations, d_mu {fw.history[-1]['d_mu']:.1e}"),
     ]
+    lat = [w.lattice(s) for s in range(0, 72, 18)]
+    blk = BlockedLattices(lat, fw.core_m)
+    blk.velocity(tgt[:4])
+    t_blk = _median_time(lambda: blk.velocity(tgt), reps)
+    err_b = np.sqrt(((blk.velocity(tgt) - ref) ** 2).sum(1).mean() / (ref ** 2).sum(1).mean())
+    rows += [dict(name="biot_savart_blocked_speedup", value=t_ref / t_blk, unit="x",
+                  note=f"block dipoles (6x3 rings, ratio 3) vs textbook; coarse wake, RMS error {err_b:.1e}")]
+    # Coarse free wake: a solve from scratch, then a re-solve from it after a 0.2 deg collective change.
+    st = BemSettings.coarse(max_iterations=30)
+    fw = FreeWakeInflow(ROTOR, st)
+    t0 = time.perf_counter()
+    fw.update(_kin(72))
+    t_solve, n1, ok1 = time.perf_counter() - t0, len(fw.history), fw.converged
+    t0 = time.perf_counter()
+    fw.update(_kin(72, 4.7))
+    t_resolve, n2, ok2 = time.perf_counter() - t0, len(fw.history) - n1, fw.converged
+    rows += [dict(name="coarse_free_wake_solve", value=t_solve, unit="s",
+                  note=f"{n1} iterations, converged {ok1} (tolerance {st.tolerance})"),
+             dict(name="coarse_free_wake_resolve", value=t_resolve, unit="s",
+                  note=f"warm start after +0.2 deg collective: {n2} iterations, converged {ok2}")]
     if not quick:
         st = BemSettings(max_iterations=1)
         fw = FreeWakeInflow(ROTOR, st)

@@ -175,43 +175,22 @@ class BlockedLattices:
     """
 
     def __init__(self, lattices, core_m, block=(6, 3), far_ratio=3.0, direct=None):
-        cen, rad, mom, a_all, b_all, g_all, start = [], [], [], [], [], [], [0]
-        for markers, gamma in lattices:
-            nj, ns = gamma.shape
-            for j0 in range(0, nj, block[0]):
-                for s0 in range(0, ns, block[1]):
-                    j1, s1 = min(j0 + block[0], nj), min(s0 + block[1], ns)
-                    sub = markers[j0:j1 + 1, s0:s1 + 1]
-                    g = gamma[j0:j1, s0:s1]
-                    a, b, gs = lattice_segments(sub, g)
-                    area = 0.5 * np.cross(sub[1:, 1:] - sub[:-1, :-1], sub[1:, :-1] - sub[:-1, 1:])
-                    c = sub.reshape(-1, 3).mean(0)
-                    cen.append(c)
-                    rad.append(np.sqrt(((sub - c) ** 2).sum(-1).max()))
-                    mom.append((g[..., None] * area).sum((0, 1)))
-                    a_all.append(a)
-                    b_all.append(b)
-                    g_all.append(gs)
-                    start.append(start[-1] + gs.size)
+        parts = [_lattice_blocks(np.asarray(m, float), np.asarray(g, float), block) for m, g in lattices]
         if direct is not None and len(direct[2]):
-            a_all.append(np.asarray(direct[0]).reshape(-1, 3))
-            b_all.append(np.asarray(direct[1]).reshape(-1, 3))
-            g_all.append(np.asarray(direct[2]).ravel())
-            cen.append(a_all[-1].mean(0))
-            rad.append(np.inf)
-            mom.append(np.zeros(3))
-            start.append(start[-1] + g_all[-1].size)
+            a = np.asarray(direct[0], float).reshape(-1, 3)
+            parts.append((a, np.asarray(direct[1], float).reshape(-1, 3), np.asarray(direct[2], float).ravel(),
+                          a.mean(0)[None], np.array([np.inf]), np.zeros((1, 3)), np.array([a.shape[0]])))
+        a, b, g, cen, rad, mom, count = (np.concatenate(x) for x in zip(*parts))
         self.segments = SegmentSet.__new__(SegmentSet)
-        _fill_all(self.segments, np.concatenate(a_all), np.concatenate(b_all), np.concatenate(g_all), core_m)
-        o = self.segments.origin
+        _fill_all(self.segments, a, b, g, core_m)  # keeps zero-strength segments: offsets stay valid
         f = np.float32
-        cen = np.array(cen) - o
+        cen = cen - self.segments.origin
         self.cx, self.cy, self.cz = (np.ascontiguousarray(cen[:, k], dtype=f) for k in range(3))
-        far2 = np.where(np.isfinite(rad), (far_ratio * np.array(rad)) ** 2 if far_ratio > 0 else np.inf, np.inf)
+        far2 = np.full(rad.shape, np.inf) if far_ratio <= 0 else (far_ratio * rad) ** 2
         self.far2 = np.ascontiguousarray(far2, dtype=f)
-        mom = np.array(mom) * _INV_4PI
+        mom = mom * _INV_4PI
         self.mx, self.my, self.mz = (np.ascontiguousarray(mom[:, k], dtype=f) for k in range(3))
-        self.start = np.asarray(start, dtype=np.int64)
+        self.start = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
 
     def velocity(self, targets):
         t = np.asarray(targets, dtype=np.float64).reshape(-1, 3) - self.segments.origin
@@ -221,6 +200,41 @@ class BlockedLattices:
         _blocked_kernel(tx, ty, tz, self.cx, self.cy, self.cz, self.far2, self.mx, self.my, self.mz,
                         self.start, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
         return out
+
+
+def _lattice_blocks(markers, gamma, block):
+    """Vectorised split of one lattice into blocks (padded with zero rings): per-block segments
+    (as lattice_segments of the block's own rings), centroids, radii, dipole moments, counts."""
+    nj, ns = gamma.shape
+    ba, bs = min(block[0], nj), min(block[1], ns)
+    pj, ps = -(-nj // ba) * ba, -(-ns // bs) * bs
+    rows = np.minimum(np.arange(pj + 1), nj)
+    cols = np.minimum(np.arange(ps + 1), ns)
+    m = markers[rows][:, cols]
+    g = np.zeros((pj, ps))
+    g[:nj, :ns] = gamma
+    qj, qs = pj // ba, ps // bs
+    ri = (np.arange(qj)[:, None] * ba + np.arange(ba + 1)[None, :])  # (qj, ba+1)
+    ci = (np.arange(qs)[:, None] * bs + np.arange(bs + 1)[None, :])  # (qs, bs+1)
+    sub = m[ri[:, None, :, None], ci[None, :, None, :]]  # (qj, qs, ba+1, bs+1, 3)
+    gs = g.reshape(qj, ba, qs, bs).transpose(0, 2, 1, 3)  # (qj, qs, ba, bs)
+    gp = np.zeros((qj, qs, ba + 2, bs))
+    gp[:, :, 1:-1] = gs
+    g1 = gp[:, :, 1:] - gp[:, :, :-1]  # spanwise rows
+    gq = np.zeros((qj, qs, ba, bs + 2))
+    gq[:, :, :, 1:-1] = gs
+    g2 = gq[:, :, :, :-1] - gq[:, :, :, 1:]  # trailing columns
+    nb = qj * qs
+    a = np.concatenate([sub[:, :, :, :-1].reshape(nb, -1, 3), sub[:, :, :-1, :].reshape(nb, -1, 3)], 1)
+    b = np.concatenate([sub[:, :, :, 1:].reshape(nb, -1, 3), sub[:, :, 1:, :].reshape(nb, -1, 3)], 1)
+    gg = np.concatenate([g1.reshape(nb, -1), g2.reshape(nb, -1)], 1)
+    area = 0.5 * np.cross(sub[:, :, 1:, 1:] - sub[:, :, :-1, :-1], sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:])
+    mom = (gs[..., None] * area).sum((2, 3)).reshape(nb, 3)
+    flat = sub.reshape(nb, -1, 3)
+    cen = flat.mean(1)
+    rad = np.sqrt(((flat - cen[:, None]) ** 2).sum(-1).max(1))
+    count = np.full(nb, a.shape[1])
+    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, count
 
 
 def _fill_all(obj, a, b, g, core_m):

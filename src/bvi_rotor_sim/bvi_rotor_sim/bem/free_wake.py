@@ -80,7 +80,6 @@ class FreeWakeInflow(InflowModel):
         self._psi_out = np.asarray(kinematics.psi_rad, float)
         old = self._inflow
         self.converged = False
-        prev_ll = None
         for it in range(st.max_iterations):
             mu_old = self.wake.mu.copy()
             t1 = time.perf_counter()
@@ -91,20 +90,15 @@ class FreeWakeInflow(InflowModel):
             dx = 0.0
             if st.free_wake:
                 dx = self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation) / rotor.radius_m
-            t3 = time.perf_counter()
-            ll = self._section_inflow()
-            dll = 1.0 if prev_ll is None else _rel_rms(ll - prev_ll, ll)
-            prev_ll = ll
-            self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx), d_inflow=float(dll),
-                                     wall_s=time.perf_counter() - t0, bem_s=t2 - t1, wake_s=t3 - t2,
-                                     inflow_s=time.perf_counter() - t3))
+            self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx),
+                                     wall_s=time.perf_counter() - t0, bem_s=t2 - t1,
+                                     wake_s=time.perf_counter() - t2))
             if self.progress:
                 self.progress(self.history[-1])
             if max(dmu, dx) < st.tolerance and it > 0:
                 self.converged = True
                 break
-        self._inflow_bem = prev_ll
-        new = _resample_to(prev_ll, geom.psi_rad, self._psi_out)
+        new = _resample_to(self._section_inflow(), geom.psi_rad, self._psi_out)
         self._inflow = new
         self._r = np.asarray(kinematics.r_m, float)
         if old is None or old.shape != new.shape:
