@@ -1,0 +1,212 @@
+"""`bvi.py study [--quick] [--out DIR] [--stage NAME] [--report-only]`: the paper's Section 4 study end to end.
+
+Stages (config/study.yaml; --quick: config/study_quick.yaml) each run the ROS system through `bvi.py run`
+(nodes in processes, recorded to <bag_root>/<stage>/), then every bag is analysed and <out>/REPORT.md is
+written with the figures and the paper-vs-ours tables. A stage whose bag holds a study stamp with the same
+input hash (case, stage settings, controller config, code version) is not recomputed; --stage NAME reruns it.
+"""
+import argparse
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import yaml
+
+from .processes import ROOT
+from .study_config import FULL_CONFIG, QUICK_CONFIG, StudyConfigError, code_version, load_study, stage_hash
+
+STAMP = "study_stage.json"
+
+
+def _log(text: str):
+    print(f"[study {time.strftime('%H:%M:%S')}] {text}", flush=True)
+
+
+def controller_yaml(cfg) -> str:
+    """The package's controller config with the study's dotted overrides applied (YAML text)."""
+    from bvi_atr_controller.config import DEFAULT_CONFIG
+    d = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    for dotted, value in cfg.controller_overrides.items():
+        node = d
+        *parents, leaf = str(dotted).split(".")
+        for p in parents:
+            if not isinstance(node.get(p), dict):
+                raise StudyConfigError(f"{cfg.path}: controller_overrides key {dotted!r}: '{p}' is not a section "
+                                       f"of {DEFAULT_CONFIG}")
+            node = node[p]
+        if leaf not in node:
+            raise StudyConfigError(f"{cfg.path}: controller_overrides key {dotted!r}: no such key in {DEFAULT_CONFIG}")
+        node[leaf] = value
+    return yaml.safe_dump(d, sort_keys=False)
+
+
+def read_stamp(bag: Path):
+    try:
+        return json.loads((bag / STAMP).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _run_args(cfg, stage, bag, controller_file, model, nodes, timeout_s, record=True):
+    args = ["--config", cfg.case, "--model", model, "--nodes", nodes, "--timeout-s", f"{timeout_s:.0f}"]
+    args += ["--bag", bag] if record else ["--no-bag"]
+    if "controller" in nodes:
+        args += ["--workers", cfg.workers, "--controller-config", controller_file]
+        if stage.max_steps:
+            args += ["--max-steps", stage.max_steps]
+    return args
+
+
+def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dict:
+    """Launch the stage's nodes; return {outcome, commands, launch_exit}."""
+    from .study_ros import Launch
+    t0 = time.perf_counter()
+    deadline = t0 + stage.timeout_s
+    launches, outcome = [], "failed"
+    rotor_nodes = "rotor,acoustics,recorder"
+    try:
+        if stage.kind == "open_loop" or stage.split:
+            rotor = Launch(stage.name, _run_args(cfg, stage, bag, controller_file, stage.model, rotor_nodes,
+                                                 stage.timeout_s + 120), env, _log)
+            launches.append(rotor)
+        if stage.kind == "closed_loop":
+            nodes = "controller,workers" if stage.split else "rotor,acoustics,controller,recorder,workers"
+            tag = f"{stage.name}/controller" if stage.split else stage.name
+            ctrl = Launch(tag, _run_args(cfg, stage, bag, controller_file, stage.identification_model, nodes,
+                                         stage.timeout_s, record=not stage.split), env, _log)
+            launches.append(ctrl)
+        beat = time.perf_counter()
+        while time.perf_counter() < deadline:
+            watcher.spin(0.5)
+            if time.perf_counter() - beat > 60:
+                beat = time.perf_counter()
+                _log(f"{stage.name}: {time.perf_counter() - t0:.0f} s, spectra {len(watcher.harmonics)}, "
+                     f"maps {len(watcher.maps)}, last command step {watcher.last_command_step()}")
+            if stage.kind == "open_loop":
+                if watcher.have_map(0) and watcher.spectra(0) >= stage.spectra:
+                    outcome = "finished"
+                    break
+                if not launches[0].alive():
+                    outcome = f"launch exited ({launches[0].proc.returncode}) before the baseline was recorded"
+                    break
+            else:
+                ctrl = launches[-1]
+                if not ctrl.alive():
+                    if ctrl.proc.returncode != 0:
+                        outcome = f"closed loop exited with status {ctrl.proc.returncode}"
+                        break
+                    if not stage.split:
+                        outcome = "finished"
+                        break
+                    # split: wait (bounded) for the noise map of the final command before stopping the rotor side
+                    last, t_wait = watcher.last_command_step(), time.perf_counter()
+                    while not watcher.have_map(last) and time.perf_counter() - t_wait < 300 and launches[0].alive():
+                        watcher.spin(0.5)
+                    outcome = "finished" if watcher.have_map(last) else f"no noise map for control step {last}"
+                    break
+                if stage.split and not launches[0].alive():
+                    outcome = f"rotor side exited ({launches[0].proc.returncode}) during the closed loop"
+                    break
+        else:
+            outcome = f"timeout after {stage.timeout_s:.0f} s"
+    finally:
+        codes = [launch.stop() for launch in reversed(launches)]
+    return {"outcome": outcome, "launch_exit": codes[::-1], "commands": [" ".join(l.command_text()) for l in launches],
+            "last_command_step": watcher.last_command_step()}
+
+
+def main(argv) -> int:
+    ap = argparse.ArgumentParser(prog="bvi.py study", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="coarse case, small identification (CI, < 10 min)")
+    ap.add_argument("--config", help="study YAML (default config/study.yaml, --quick: config/study_quick.yaml)")
+    ap.add_argument("--out", help="report folder (default report/, --quick: report_quick/ under the bag root); "
+                                  "bags then go to <out>/bags/")
+    ap.add_argument("--stage", action="append", default=[], help="rerun this stage (repeatable)")
+    ap.add_argument("--report-only", action="store_true", help="no stage runs: analyse existing bags, write the report")
+    a = ap.parse_args(argv)
+    import signal
+
+    def _terminate(signum, frame):  # SIGTERM: unwind so that every launch is stopped (finally blocks)
+        raise SystemExit(f"study: signal {signum}, stopping the running stage")
+    signal.signal(signal.SIGTERM, _terminate)
+    try:
+        cfg = load_study(a.config or (QUICK_CONFIG if a.quick else FULL_CONFIG))
+        for name in a.stage:
+            cfg.stage(name)
+        ctrl_text = controller_yaml(cfg)
+    except StudyConfigError as exc:
+        print(f"study: {exc}", file=sys.stderr)
+        return 2
+    if a.out:
+        out = Path(a.out).resolve()
+        cfg.bag_root = out / "bags"
+    else:
+        out = (cfg.bag_root / "report") if a.quick else ROOT / "report"
+    cfg.bag_root.mkdir(parents=True, exist_ok=True)
+    controller_file = cfg.bag_root / "controller.yaml"
+    controller_file.write_text(ctrl_text)
+    code = code_version()
+    _log(f"config {cfg.path.relative_to(ROOT) if cfg.path.is_relative_to(ROOT) else cfg.path}, case "
+         f"{cfg.case.relative_to(ROOT)}, bags {cfg.bag_root}, report {out}, code version {code}")
+    t_study = time.perf_counter()
+    stamps, failed = {}, []
+    watcher = env = None
+    try:
+        for stage in cfg.stages:
+            bag = cfg.bag_root / stage.name
+            digest = stage_hash(cfg, stage, ctrl_text, code)
+            stamp = read_stamp(bag)
+            if a.report_only or (stamp and stamp.get("hash") == digest and stamp.get("outcome") == "finished"
+                                 and stage.name not in a.stage):
+                if stamp:
+                    why = "report only" if a.report_only else "inputs unchanged"
+                    _log(f"stage {stage.name}: kept ({why}; recorded {stamp.get('finished_utc')}, "
+                         f"{stamp.get('wall_s', 0):.0f} s)")
+                    stamps[stage.name] = stamp
+                else:
+                    _log(f"stage {stage.name}: no bag yet (report only)")
+                continue
+            if watcher is None:
+                from .study_ros import Watcher, stage_env, study_domain_id
+                domain = study_domain_id()
+                env = stage_env(domain)
+                import os
+                os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                                       "FASTDDS_BUILTIN_TRANSPORTS")})
+                watcher = Watcher()
+                _log(f"ROS_DOMAIN_ID={domain}")
+            if bag.exists():
+                shutil.rmtree(bag)  # our own stage folder under the bag root: recomputed
+            watcher.harmonics.clear(), watcher.maps.clear(), watcher.commands.clear()
+            _log(f"stage {stage.name}: start ({stage.kind}, rotor model {stage.model}"
+                 + (f", identification on {stage.identification_model}" if stage.kind == "closed_loop" else "") + ")")
+            t0 = time.perf_counter()
+            result = run_stage(cfg, stage, bag, controller_file, watcher, env)
+            result.update(hash=digest, stage=stage.__dict__, wall_s=time.perf_counter() - t0, code_version=code,
+                          finished_utc=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
+                          case=str(cfg.case.relative_to(ROOT)))
+            if bag.is_dir():
+                (bag / STAMP).write_text(json.dumps(result, indent=1, default=str))
+            _log(f"stage {stage.name}: {result['outcome']} in {result['wall_s']:.0f} s")
+            stamps[stage.name] = result
+            if result["outcome"] != "finished":
+                failed.append(stage.name)
+    finally:
+        if watcher is not None:
+            watcher.close()
+            import rclpy
+            if rclpy.ok():
+                rclpy.shutdown()
+    from .study_report import write_report
+    try:
+        report = write_report(cfg, stamps, out, quick=a.quick, run_wall_s=time.perf_counter() - t_study)
+    except Exception as exc:  # the report names what could not be analysed; the stages' bags stay
+        print(f"study: report failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        raise
+    _log(f"report: {report} ({time.perf_counter() - t_study:.0f} s in this invocation)")
+    if failed:
+        print(f"study: stage(s) not finished: {failed}", file=sys.stderr)
+        return 1
+    return 0

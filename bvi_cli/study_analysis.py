@@ -1,0 +1,125 @@
+"""A stage's bag -> the study's numbers and curves (builds on replay.load_run / replay.analyse).
+
+Uncontrolled = the last revolution under control step 0, controlled = the last under the final command
+(replay's choice). Adds what the paper's Section 4 reports beyond replay: the dominant window harmonics,
+Table 2/3 layout of u, N_b/rev hub loads, the region behind the rotor, the controller cost per step.
+"""
+import numpy as np
+
+from .replay import _pick, analyse, final_step, load_run
+
+U_NAMES = ("phiI_4C", "phiI_4S", "phiII_4C", "phiII_4S", "phiI_5C", "phiI_5S", "phiII_5C", "phiII_5S")
+HUB_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+# Choice: "behind the rotor" (paper Sec. 4.2) = noise-plane points aft of the disc, x > R (x aft).
+BEHIND_X_OVER_R = 1.0
+
+
+def _finite(x) -> float:
+    x = float(x)
+    if not np.isfinite(x):
+        raise ValueError(f"non-finite value {x}")
+    return x
+
+
+def dominant_window_harmonics(harmonics, amplitude, n: int = 2) -> list:
+    """The n largest window harmonics (k >= 1), largest first."""
+    k, a = np.asarray(harmonics), np.asarray(amplitude)
+    order = [int(k[i]) for i in np.argsort(-a) if k[i] >= 1]
+    return order[:n]
+
+
+def hub_nbrev(bs: dict) -> dict:
+    amp = np.asarray(bs["hub_loads_nbrev_amplitude"], dtype=float)
+    return {name: float(v) for name, v in zip(HUB_NAMES, amp)}
+
+
+def region_stats(m: dict, diff: np.ndarray, radius_m: float) -> dict:
+    """Min / max / mean of a difference map behind the rotor (x > R) and on the whole plane."""
+    x = np.asarray(m["x_m"])
+    behind = x > BEHIND_X_OVER_R * radius_m
+    d = np.asarray(diff)
+    sub = d[:, behind]
+    return {"min_db": float(d.min()), "max_db": float(d.max()), "mean_db": float(d.mean()),
+            "behind_min_db": float(sub.min()) if sub.size else float("nan"),
+            "behind_mean_db": float(sub.mean()) if sub.size else float("nan"),
+            "behind_fraction_reduced": float(np.mean(sub < 0)) if sub.size else float("nan")}
+
+
+def analyse_bag(bag) -> dict:
+    """Everything the report needs from one bag; raises BagError / ValueError naming what is missing."""
+    run = load_run(bag)
+    res = analyse(run)
+    last = final_step(run)
+    base_bs, ctrl_bs = _pick(run["blade_state"], 0) or run["blade_state"][0], _pick(run["blade_state"], last)
+    out = {"bag": str(bag), "res": res, "final_control_step": int(last)}
+    for tag, bs in (("uncontrolled", base_bs), ("controlled", ctrl_bs)):
+        r = res[tag]
+        out[tag] = {"dominant_window_harmonics": dominant_window_harmonics(r["window_harmonics"],
+                                                                           r["window_amplitude"]),
+                    "cn_m2_hf_peak_to_peak": float(np.ptp(r["cn_m2_hf"])),
+                    "window_amplitude": {int(k): float(a) for k, a in zip(r["window_harmonics"],
+                                                                          r["window_amplitude"])},
+                    "hub_nbrev": hub_nbrev(bs), "thrust_n": float(bs["thrust_n"]), "model": bs["model"],
+                    "converged": bool(bs["converged"]), "residual": float(bs["residual"]),
+                    "trim_controls_deg": np.rad2deg(np.asarray(bs["trim_controls_rad"])).tolist(),
+                    "solve_wall_s": float(bs.get("solve_wall_s", np.nan))}
+        for key in ("bvispl_db", "oaspl_db"):
+            if key in r:
+                out[tag][f"mic_{key}"] = float(r[key])
+        if "spl_db" in r:
+            out[tag]["mic_spl_db"] = np.asarray(r["spl_db"]).tolist()
+            out[tag]["mic_harmonics"] = np.asarray(r["harmonics"]).astype(int).tolist()
+    out["tip_torsion_difference_p2p_deg"] = float(np.ptp(res["tip_torsion_difference_deg"]))
+    steps = [s for s in run["status"] if s["state"] not in ("identifying", "settling", "finished", "fault")]
+    out["control_steps"] = len(steps)
+    out["step_compute_s"] = [float(s["step_compute_s"]) for s in steps]
+    out["cost_history"] = [float(s["cost"]) for s in run["status"]
+                           if s["state"] not in ("identifying", "settling", "fault")]
+    final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)
+    out["u_deg"] = {n: float(v) for n, v in zip(U_NAMES, np.rad2deg(np.asarray(final_u)))}
+    out["states"] = [s["state"] for s in run["status"]]
+    out["messages"] = [s["message"] for s in run["status"] if s["state"] in ("finished", "step_limit", "fault",
+                                                                            "converged")][-3:]
+    out["identification_messages"] = [s["message"] for s in run["status"] if s["state"] == "identifying"][-2:]
+    if run["command"]:
+        torque = np.asarray(run["command"][-1]["torque_nm"])
+        out["peak_torque_nm"] = float(np.max(np.abs(torque))) if torque.size else float("nan")
+    radius_m = res["radius_m"]
+    if "map_difference" in res:
+        out["map_stats"] = {f: region_stats(res["map_controlled"], d, radius_m)
+                            for f, d in res["map_difference"].items()}
+    if "map_uncontrolled" in res:
+        m = res["map_uncontrolled"]
+        out["map_uncontrolled_range"] = {f: [float(np.min(m[f])), float(np.max(m[f]))]
+                                         for f in ("bvispl_db", "oaspl_db")}
+        out["map_plane_z_m"] = float(m["plane_z_m"])
+    return out
+
+
+def check_finite(a: dict, closed_loop: bool) -> list:
+    """Names of the headline numbers of a stage that are missing or non-finite (empty = all good)."""
+    bad = []
+
+    def need(name, value):
+        try:
+            _finite(value)
+        except (TypeError, ValueError):
+            bad.append(name)
+    u = a["uncontrolled"]
+    need("cn_m2_hf_peak_to_peak", u["cn_m2_hf_peak_to_peak"])
+    need("mic_bvispl_db", u.get("mic_bvispl_db"))
+    need("mic_oaspl_db", u.get("mic_oaspl_db"))
+    for k, v in u["hub_nbrev"].items():
+        need(f"hub_nbrev {k}", v)
+    if "map_uncontrolled_range" not in a:
+        bad.append("noise map (uncontrolled)")
+    if closed_loop:
+        need("tip_torsion_difference_p2p_deg", a["tip_torsion_difference_p2p_deg"])
+        for k, v in a["u_deg"].items():
+            need(f"u {k}", v)
+        need("controlled mic_bvispl_db", a["controlled"].get("mic_bvispl_db"))
+        if "map_stats" not in a:
+            bad.append("noise-map difference (controlled - uncontrolled)")
+        if not a["step_compute_s"]:
+            bad.append("controller step compute time")
+    return bad

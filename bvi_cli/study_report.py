@@ -1,0 +1,251 @@
+"""<out>/REPORT.md: every stage's figures and the paper-vs-ours tables, from the stages' bags alone."""
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import study_figures as F
+from .processes import ROOT
+from .study_analysis import HUB_NAMES, U_NAMES, analyse_bag, check_finite
+
+# The paper's Section 4 numbers (Anobile, Bernardini, Gennaretti).
+PAPER = {
+    "dominant_window_harmonics": [4, 5],
+    "table2_deg": [-0.229, +0.001, +0.024, +0.035, +0.144, -0.048, +0.042, -0.002],
+    "table3_deg": [-0.092, -0.019, -0.047, +0.068, +0.040, +0.002, +0.018, +0.008],
+    "control_torsion_only": {"p2p_deg": 0.6, "bvispl_min_db": -7.0, "bvispl_max_db": 2.5,
+                             "oaspl_min_db": -2.0, "oaspl_max_db": 1.0},
+    "control_full": {"p2p_deg": 0.45, "bvispl_min_db": -2.7, "bvispl_max_db": 3.0,
+                     "oaspl_min_db": -1.5, "oaspl_max_db": 1.5},
+    "controller_step_s": 0.1,
+    "total_wall_s": 7200.0,  # the issue's target, not a paper number
+}
+FIGS = {"control_torsion_only": ("5", "6", "7", "8", "only-torsion rotor (Sec. 4.2)", "Table 2"),
+        "control_full": ("9", "10", "11", "12", "complete aeroelastic rotor, T from the only-torsion model (Sec. 4.3)",
+                         "Table 3")}
+# Why our numbers can differ from the paper's (referenced from the flagged rows).
+REASONS = {
+    "inflow": "wake model: our periodic free-wake BEM (bvi_rotor_sim.bem) is a different implementation, at "
+              "the study's resolution, of the paper's free-wake BEM; the BVI loads (miss distance, vortex core) "
+              "drive every >= 7/rev number",
+    "structure": "section properties: ours are uniform and tuned only to Table 1's three frequencies (the "
+                 "paper's Fig. 2 mass distribution is not tabulated)",
+    "omega": "the paper prints 190.12 rad/s; we use 109.12 rad/s (tip Mach 0.64), see DESIGN.md",
+    "weights": "W_z, W_u (controller.yaml) are not published: the control effort (|u|, tip twist) scales with "
+               "W_u; the paper's values are unknown",
+    "mic": "controller microphone position (rear of the left skid) is our estimate for a 40 % Bo105 fuselage",
+    "resolution": "the --quick run uses the coarse case (72 azimuth steps, 8+8 x 10 panels) and a small "
+                  "identification: not comparable with the paper, only a check that every number is produced",
+}
+
+
+def _fmt(v, nd=3, sign=True):
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "n/a"
+    return f"{v:+.{nd}f}" if sign else f"{v:.{nd}f}"
+
+
+def _flag(paper, ours) -> str:
+    """'sign' / 'x2' (factor > 2) / '' comparing ours with the paper's value."""
+    if paper is None or ours is None or not np.isfinite(ours):
+        return "n/a"
+    if paper != 0 and ours != 0 and np.sign(paper) != np.sign(ours):
+        return "**sign**"
+    if paper != 0 and (abs(ours) > 2 * abs(paper) or abs(ours) < 0.5 * abs(paper)):
+        return "**x2**"
+    return "ok"
+
+
+def _row(name, paper, ours, unit, src, nd=3, reasons=""):
+    diff = None if (paper is None or ours is None) else ours - paper
+    return (f"| {name} | {_fmt(paper, nd) if paper is not None else 'not given'} | {_fmt(ours, nd)} | "
+            f"{_fmt(diff, nd)} | {unit} | {_flag(paper, ours) if paper is not None else ''} | {reasons} | {src} |")
+
+
+def _src(stamp, stage):
+    bag = Path(stamp.get("bag", "")) if stamp else None
+    cmds = "; ".join(f"`{c}`" for c in (stamp or {}).get("commands", []))
+    return f"bag `{_rel(bag)}` ({stage}); {cmds}" if bag else stage
+
+
+def _rel(p):
+    try:
+        return str(Path(p).resolve().relative_to(ROOT))
+    except (ValueError, TypeError):
+        return str(p)
+
+
+def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
+    f_win, f_tip, f_map, f_diff, title, table = FIGS[name]
+    src = _src(stamp, name)
+    p = PAPER[name]
+    figs += F.fig_window(out, a, f_win, f"fig{int(f_win):02d}_{name}_window.png", title)
+    figs += F.fig_tip_torsion(out, a, f_tip, f"fig{int(f_tip):02d}_{name}_tip_torsion.png", title)
+    if "map_uncontrolled" in a["res"]:
+        figs += F.fig_maps(out, a, f_map, f"fig{int(f_map):02d}_{name}_bvispl_maps.png", title)
+    if "map_stats" in a:
+        figs += F.fig_difference(out, a, f_diff, f"fig{int(f_diff):02d}_{name}_difference_maps.png", title)
+    figs += F.fig_mic(out, a, f"{name}_mic_harmonics.png", title)
+    figs += F.fig_history(out, a, f"{name}_history.png", title)
+    r = REASONS
+    why = f"{r['inflow']}; {r['weights']}"
+    rows.append(_row(f"{table[-1]}: tip torsion difference, peak-to-peak (Fig. {f_tip})", p["p2p_deg"],
+                     a["tip_torsion_difference_p2p_deg"], "deg", src, reasons=why))
+    s = a.get("map_stats", {})
+    for f, lab in (("bvispl_db", "BVISPL"), ("oaspl_db", "OASPL")):
+        if f in s:
+            key = lab.lower()
+            rows.append(_row(f"{table[-1]}: plane {lab} max reduction (Fig. {f_diff})", p[f"{key}_min_db"],
+                             s[f]["min_db"], "dB", src, 2, r["inflow"]))
+            rows.append(_row(f"{table[-1]}: plane {lab} max increase (Fig. {f_diff})", p[f"{key}_max_db"],
+                             s[f]["max_db"], "dB", src, 2, r["inflow"]))
+    if "bvispl_db" in s:
+        rows.append(_row(f"{table[-1]}: BVISPL change behind the rotor (x > R), mean / min", None,
+                         s["bvispl_db"]["behind_mean_db"], "dB", src, 2,
+                         f"min {s['bvispl_db']['behind_min_db']:+.2f} dB, "
+                         f"{100 * s['bvispl_db']['behind_fraction_reduced']:.0f} % of the points reduced"))
+    u, c = a["uncontrolled"], a["controlled"]
+    if "mic_bvispl_db" in c:
+        rows.append(_row(f"{table[-1]}: controller-mic BVISPL change", None,
+                         c["mic_bvispl_db"] - u["mic_bvispl_db"], "dB", src, 2,
+                         f"{u['mic_bvispl_db']:.2f} -> {c['mic_bvispl_db']:.2f} dB"))
+        rows.append(_row(f"{table[-1]}: controller-mic OASPL change", None,
+                         c["mic_oaspl_db"] - u["mic_oaspl_db"], "dB", src, 2,
+                         f"{u['mic_oaspl_db']:.2f} -> {c['mic_oaspl_db']:.2f} dB"))
+    for k in (4, 5):
+        w0, w1 = u["window_amplitude"].get(k), c["window_amplitude"].get(k)
+        if w0:
+            rows.append(_row(f"{table[-1]}: window harmonic {k} of Cn M^2, controlled / uncontrolled "
+                             f"(Fig. {f_win}b)", None, w1 / w0, "-", src, 3,
+                             "paper: 'significant reduction' (no number)"))
+    hub = max(abs(c["hub_nbrev"][h] - u["hub_nbrev"][h]) / max(abs(u["hub_nbrev"][h]), 1e-9) for h in HUB_NAMES)
+    rows.append(_row(f"{table[-1]}: largest relative change of an N_b/rev hub load", 0.0, hub, "-", src, 4,
+                     "paper: 'no influence' / 'no differences'"))
+    if a["step_compute_s"]:
+        rows.append(_row(f"{table[-1]}: controller compute per iteration (median)", PAPER["controller_step_s"],
+                         float(np.median(a["step_compute_s"])), "s", src, 4,
+                         f"paper: < 0.1 s on one 1.7 GHz AMD core; here {platform.processor() or platform.machine()}, "
+                         f"{os.cpu_count()} shared cores"))
+    # Table 2 / 3 side by side
+    paper_u = PAPER["table2_deg" if table == "Table 2" else "table3_deg"]
+    lines += [f"### {table} ({title}): control variables, deg", "",
+              "| variable | paper | ours | ours / paper |", "|---|---|---|---|"]
+    for n, pv in zip(U_NAMES, paper_u):
+        ov = a["u_deg"][n]
+        lines.append(f"| {n} | {pv:+.3f} | {ov:+.4f} | {ov / pv:+.2f} |")
+    norm_p, norm_o = np.linalg.norm(paper_u), np.linalg.norm(list(a["u_deg"].values()))
+    lines += [f"| 2-norm | {norm_p:.3f} | {norm_o:.4f} | {norm_o / norm_p:.2f} |", "",
+              f"Control steps: {a['control_steps']}; final state: {a['states'][-1] if a['states'] else 'n/a'}; "
+              f"{'; '.join(m[:160] for m in a['messages'])}. Peak actuator torque "
+              f"{a.get('peak_torque_nm', float('nan')):.1f} N m.", ""]
+    lines += [f"N_b/rev hub loads ({title}), amplitudes:", "", "| load | uncontrolled | controlled | change |",
+              "|---|---|---|---|"]
+    for h in HUB_NAMES:
+        unit = "N" if h.startswith("F") else "N m"
+        lines.append(f"| {h} ({unit}) | {u['hub_nbrev'][h]:.3f} | {c['hub_nbrev'][h]:.3f} | "
+                     f"{c['hub_nbrev'][h] - u['hub_nbrev'][h]:+.4f} |")
+    lines.append("")
+    mic_ok = "mic_bvispl_db" in c and c["mic_bvispl_db"] < u["mic_bvispl_db"]
+    behind_ok = "bvispl_db" in s and s["bvispl_db"]["behind_mean_db"] < 0
+    twist_ok = a["tip_torsion_difference_p2p_deg"] < 1.0
+    checks.append((title, mic_ok, behind_ok, twist_ok))
+
+
+def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -> Path:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("*.png"):
+        old.unlink()
+    figs, lines, rows, checks, problems, numbers = [], [], [], [], [], {}
+    analyses = {}
+    for stage in cfg.stages:
+        st = stamps.get(stage.name)
+        if not st:
+            problems.append(f"stage {stage.name}: not run")
+            continue
+        st["bag"] = str(cfg.bag_root / stage.name)
+        try:
+            a = analyse_bag(st["bag"])
+        except Exception as exc:  # the report says which bag could not be analysed and why
+            problems.append(f"stage {stage.name}: bag {_rel(st['bag'])} not analysable: {type(exc).__name__}: {exc}")
+            continue
+        analyses[stage.name] = a
+        bad = check_finite(a, stage.kind == "closed_loop")
+        if bad:
+            problems.append(f"stage {stage.name}: missing or non-finite: {', '.join(bad)}")
+        numbers[stage.name] = {k: v for k, v in a.items() if k != "res"}
+    if "baseline_full" in analyses:
+        a = analyses["baseline_full"]
+        src = _src(stamps["baseline_full"], "baseline_full")
+        figs += F.fig_hf(out, a, "3", "fig03_baseline_cn_m2_hf.png", "baseline, complete aeroelastic model")
+        figs += F.fig_window(out, a, "4", "fig04_baseline_window.png", "baseline, complete aeroelastic model")
+        if "map_uncontrolled" in a["res"]:
+            for field in ("bvispl_db", "oaspl_db"):
+                figs += F.fig_maps(out, a, "11(a) (baseline)", f"baseline_{field.split('_')[0]}_map.png",
+                                   "baseline, complete aeroelastic model", field)
+        figs += F.fig_mic(out, a, "baseline_mic_harmonics.png", "baseline, complete aeroelastic model")
+        u = a["uncontrolled"]
+        dom = u["dominant_window_harmonics"]
+        rows.append(f"| baseline: dominant window harmonics of Cn M^2 (Fig. 4b) | 4, 5 | "
+                    f"{', '.join(map(str, dom))} | {'same' if sorted(dom) == [4, 5] else 'differs'} | - | "
+                    f"{'ok' if sorted(dom) == [4, 5] else '**differs**'} | {REASONS['inflow']} | {src} |")
+        rows.append(_row("baseline: Cn M^2 >= 7/rev peak-to-peak at 0.87 R (Fig. 3)", None,
+                         u["cn_m2_hf_peak_to_peak"], "-", src, 4, "paper: plotted, not tabulated"))
+        rows.append(_row("baseline: controller-mic BVISPL", None, u.get("mic_bvispl_db"), "dB", src, 2, ""))
+        rows.append(_row("baseline: controller-mic OASPL", None, u.get("mic_oaspl_db"), "dB", src, 2, ""))
+        rows.append(_row("baseline: thrust (trim target 3300 N)", 3300.0, u["thrust_n"], "N", src, 1, ""))
+    for name in ("control_torsion_only", "control_full"):
+        if name in analyses:
+            _stage_sections(name, analyses[name], stamps[name], out, figs, lines, rows, checks)
+    total = sum(float(s.get("wall_s", 0.0)) for s in stamps.values())
+    rows.append(_row("total wall time of the stages (target < 2 h)", PAPER["total_wall_s"], total, "s", "stamps",
+                     0, ""))
+    md = _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, run_wall_s)
+    (out / "REPORT.md").write_text(md)
+    (out / "numbers.json").write_text(json.dumps({"stamps": stamps, "numbers": numbers}, indent=1, default=float))
+    return out / "REPORT.md"
+
+
+def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, run_wall_s) -> str:
+    head = [f"# The paper's Section 4 study, reproduced{' (--quick: coarse, not comparable)' if quick else ''}", "",
+            f"Generated by `python3 bvi.py study{' --quick' if quick else ''}` on "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; config `{_rel(cfg.path)}`, case "
+            f"`{_rel(cfg.case)}`; machine: {os.cpu_count()} cores ({platform.machine()}), shared with other jobs.",
+            f"Total wall time of the stages: **{total / 60:.1f} min** (target < 120 min); this invocation "
+            f"{run_wall_s / 60:.1f} min (stages kept from earlier runs are not recomputed).", ""]
+    if quick:
+        head += [f"> {REASONS['resolution']}.", ""]
+    head += ["## Stages", "", "| stage | outcome | wall | recorded | bag | command(s) |", "|---|---|---|---|---|---|"]
+    for stage in cfg.stages:
+        s = stamps.get(stage.name)
+        if s:
+            head.append(f"| {stage.name} | {s.get('outcome')} | {s.get('wall_s', 0) / 60:.1f} min | "
+                        f"{s.get('finished_utc', '')} | `{_rel(s.get('bag', ''))}` | "
+                        + "<br>".join(f"`{c}`" for c in s.get("commands", [])) + " |")
+        else:
+            head.append(f"| {stage.name} | not run | | | | |")
+    head.append("")
+    if problems:
+        head += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
+    if checks:
+        head += ["## Done-when check (issue 8)", "",
+                 "| case | BVISPL reduced at the controller mic | BVISPL reduced behind the rotor (mean, x > R) | "
+                 "tip twist p2p < 1 deg |", "|---|---|---|---|"]
+        for t, m, b, w in checks:
+            head.append(f"| {t} | {'yes' if m else '**no**'} | {'yes' if b else '**no**'} | "
+                        f"{'yes' if w else '**no**'} |")
+        head.append("")
+    head += ["## Headline numbers: paper vs ours", "",
+             "Flag: **sign** = opposite sign, **x2** = more than a factor 2 apart, ok = within a factor 2.", "",
+             "| quantity | paper | ours | ours - paper | unit | flag | note / why | bag and command |",
+             "|---|---|---|---|---|---|---|---|"] + rows + [""]
+    head += ["## Tables 2 and 3, hub loads", ""] + lines
+    head += ["## Figures", ""]
+    for name, cap in figs:
+        head += [f"![{name}]({name})", "", f"*{cap}*", ""]
+    head += ["## Why we differ (sources of difference referenced above)", ""]
+    head += [f"- **{k}**: {v}." for k, v in REASONS.items()] + [""]
+    return "\n".join(head)

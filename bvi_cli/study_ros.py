@@ -1,0 +1,107 @@
+"""The study's ROS side: a small monitor node on the stage's domain that tells when an open-loop stage has
+recorded enough (spectra + the first noise map), and `bvi.py run` launches as child processes."""
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+from .processes import ROOT
+
+
+def study_domain_id() -> str:
+    """One ROS domain for this study process (ROS_DOMAIN_ID if set, else random in 1..101)."""
+    return os.environ.get("ROS_DOMAIN_ID") or str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 101))
+
+
+def stage_env(domain_id: str) -> dict:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=domain_id, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
+    return env
+
+
+class Launch:
+    """`python bvi.py run ...` as a child process; its lines are printed with a prefix and kept."""
+
+    def __init__(self, tag: str, args, env, log):
+        self.tag, self.argv = tag, [sys.executable, str(ROOT / "bvi.py"), "run", *map(str, args)]
+        self.lines = []
+        self._log = log
+        log(f"[{tag}] $ {' '.join(self.command_text())}")
+        self.proc = subprocess.Popen(self.argv, env=env, cwd=str(ROOT), stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
+        self._thread = threading.Thread(target=self._pump, daemon=True)
+        self._thread.start()
+
+    def command_text(self):
+        return ["python3", "bvi.py", "run", *self.argv[3:]]
+
+    def _pump(self):
+        for line in self.proc.stdout:
+            line = line.rstrip("\n")
+            self.lines.append(line)
+            self._log(f"[{self.tag}] {line}")
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, grace_s: float = 60.0) -> int:
+        """SIGINT (the launcher stops its nodes and closes the bag), then SIGTERM, then SIGKILL."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if not self.alive():
+                break
+            try:
+                os.killpg(self.proc.pid, sig) if sig == signal.SIGKILL else self.proc.send_signal(sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(timeout=grace_s)
+            except subprocess.TimeoutExpired:
+                continue
+        self.proc.wait()
+        self._thread.join(timeout=5.0)
+        return self.proc.returncode
+
+
+class Watcher:
+    """Counts what the nodes publish on this domain: spectra, noise maps, commands (by control step)."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        from .convert import message_class, topic_qos
+        from .processes import ros_init
+        if not rclpy.ok():
+            ros_init([sys.argv[0]])
+        self.node = rclpy.create_node(f"bvi_study_watcher_{os.getpid()}")
+        self.harmonics, self.maps, self.commands = [], [], []
+        T = lambda n: message_class(f"bvi_msgs/msg/{n}")
+        for topic, name, store in (("/acoustics/bpf_harmonics", "BpfHarmonics", self.harmonics),
+                                   ("/acoustics/noise_map", "NoiseMap", self.maps),
+                                   ("/atr/torque_command", "AtrCommand", self.commands)):
+            self.node.create_subscription(T(name), topic, lambda m, s=store: s.append(m.control_step),
+                                          topic_qos(topic))
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds: float):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=min(0.1, max(0.0, end - time.monotonic())))
+
+    def last_command_step(self) -> int:
+        return max(self.commands) if self.commands else 0
+
+    def have_map(self, step: int) -> bool:
+        return step in self.maps
+
+    def spectra(self, step: int) -> int:
+        return sum(1 for s in self.harmonics if s == step)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()

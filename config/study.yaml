@@ -1,0 +1,24 @@
+# The paper's Section 4 study (python3 bvi.py study). Paths relative to the repository root.
+# Every stage is one (or two) `bvi.py run` launches: nodes in processes, recorded to <bag_root>/<stage>.
+case: src/bvi_rotor_sim/config/hart2_default.yaml
+bag_root: bags/study
+workers: 2                       # identification worker processes
+controller_overrides: {}         # dotted keys of the controller YAML, for every closed-loop stage
+stages:
+  - name: baseline_full          # Sec. 4.1, Figs 3-4: trimmed, uncontrolled, complete aeroelastic model
+    kind: open_loop              # rotor + acoustics + recorder, stopped after the first noise map
+    model: full
+    spectra: 2                   # controller-microphone spectra to record before stopping
+    timeout_s: 3600
+  - name: control_torsion_only   # Sec. 4.2, Figs 5-8, Table 2
+    kind: closed_loop
+    model: torsion_only          # rotor node model
+    identification_model: torsion_only  # model of the open-loop database (T) and of the plant
+    max_steps: 0                 # 0 = the controller config's convergence.max_steps
+    timeout_s: 5400
+  - name: control_full           # Sec. 4.3, Figs 9-12, Table 3: T identified on the only-torsion model
+    kind: closed_loop
+    model: full
+    identification_model: torsion_only
+    max_steps: 0
+    timeout_s: 5400

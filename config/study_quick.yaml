@@ -1,0 +1,25 @@
+# `bvi.py study --quick`: the same stages on the coarse case with a small identification (CI, < 10 min).
+case: src/bvi_rotor_sim/config/hart2_coarse.yaml
+bag_root: bags/study_quick
+workers: 2
+controller_overrides:            # each input alone at +-0.2 deg, 2 combined cases (as `demo --quick`)
+  identification.amplitudes_deg: [0.2]
+  identification.n_combined: 2
+stages:
+  - name: baseline_full
+    kind: open_loop
+    model: full
+    spectra: 2
+    timeout_s: 600
+  - name: control_torsion_only
+    kind: closed_loop
+    model: torsion_only
+    identification_model: torsion_only
+    max_steps: 3
+    timeout_s: 900
+  - name: control_full
+    kind: closed_loop
+    model: full
+    identification_model: torsion_only
+    max_steps: 3
+    timeout_s: 900

@@ -1,0 +1,131 @@
+"""`bvi.py study`: config validation, resumability hash, report from bags (synthetic), and the --quick run."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bvi_cli.study_config import QUICK_CONFIG, FULL_CONFIG, StudyConfigError, load_study, stage_hash
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "study.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_shipped_configs_load():
+    for path in (FULL_CONFIG, QUICK_CONFIG):
+        cfg = load_study(path)
+        assert [s.name for s in cfg.stages] == ["baseline_full", "control_torsion_only", "control_full"]
+        full = cfg.stage("control_full")
+        assert full.model == "full" and full.identification_model == "torsion_only" and full.split
+        assert not cfg.stage("control_torsion_only").split
+
+
+@pytest.mark.parametrize("stage, needle", [
+    ("{name: a, kind: loop, model: full}", "kind='loop'"),
+    ("{name: a, kind: open_loop, model: rigid}", "model='rigid'"),
+    ("{name: a, kind: open_loop, model: full, spectra: 0}", "spectra=0"),
+    ("{name: a, kind: open_loop, model: full, colour: red}", "unknown key(s) ['colour']"),
+    ("{kind: open_loop, model: full}", "missing key 'name'"),
+])
+def test_bad_stage_is_named(tmp_path, stage, needle):
+    p = _write(tmp_path, f"case: src/bvi_rotor_sim/config/hart2_coarse.yaml\nstages:\n  - {stage}\n")
+    with pytest.raises(StudyConfigError) as exc:
+        load_study(p)
+    assert needle in str(exc.value) and str(p) in str(exc.value)
+
+
+def test_missing_case_file_is_named(tmp_path):
+    p = _write(tmp_path, "case: nowhere.yaml\nstages:\n  - {name: a, kind: open_loop, model: full}\n")
+    with pytest.raises(StudyConfigError, match="nowhere.yaml"):
+        load_study(p)
+
+
+def test_stage_hash_follows_every_input():
+    cfg = load_study(QUICK_CONFIG)
+    s = cfg.stage("control_full")
+    h = stage_hash(cfg, s, "a: 1", "code1")
+    assert h == stage_hash(cfg, s, "a: 1", "code1")
+    assert h != stage_hash(cfg, s, "a: 2", "code1")
+    assert h != stage_hash(cfg, s, "a: 1", "code2")
+    s.max_steps += 1
+    assert h != stage_hash(cfg, s, "a: 1", "code1")
+
+
+def test_controller_overrides_applied_and_unknown_key_refused(tmp_path):
+    import yaml
+    from bvi_cli.study import controller_yaml
+    cfg = load_study(QUICK_CONFIG)
+    d = yaml.safe_load(controller_yaml(cfg))
+    assert d["identification"]["amplitudes_deg"] == [0.2] and d["identification"]["n_combined"] == 2
+    cfg.controller_overrides = {"identification.colour": 1}
+    with pytest.raises(StudyConfigError, match="identification.colour"):
+        controller_yaml(cfg)
+
+
+@pytest.mark.ros
+def test_report_from_synthetic_bags(tmp_path):
+    """Every figure and table of the report from bags alone; the numbers are the ones put into the bags."""
+    pytest.importorskip("rclpy")
+    from bvi_cli.study_report import write_report
+    from tests.study.synthetic_bag import write_stage_bag
+    cfg = load_study(QUICK_CONFIG)
+    cfg.bag_root = tmp_path / "bags"
+    stamps = {}
+    for stage, steps in (("baseline_full", 0), ("control_torsion_only", 2), ("control_full", 1)):
+        write_stage_bag(cfg.bag_root / stage, n_steps=steps, reduction=0.5)
+        stamps[stage] = {"outcome": "finished", "wall_s": 60.0, "commands": [f"python3 bvi.py run ({stage})"]}
+    report = write_report(cfg, stamps, tmp_path / "report", quick=True, run_wall_s=1.0)
+    text = report.read_text()
+    pngs = sorted(p.name for p in report.parent.glob("*.png"))
+    for fig in ("fig03", "fig04", "fig05", "fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12"):
+        assert any(p.startswith(fig) for p in pngs), f"{fig} missing from {pngs}"
+        assert f"Fig. {int(fig[3:])}" in text
+    assert all(f"({p})" in text for p in pngs)
+    assert "## Problems" not in text
+    assert "Table 2" in text and "Table 3" in text and "+0.144" in text and "-0.092" in text
+    numbers = json.loads((report.parent / "numbers.json").read_text())["numbers"]
+    base = numbers["baseline_full"]["uncontrolled"]
+    assert sorted(base["dominant_window_harmonics"]) == [4, 5]
+    ctrl = numbers["control_torsion_only"]
+    # synthetic: BVISPL map -2 dB per step aft of x = 2 m, 2 steps -> -4 dB; controller mic -4 dB
+    assert ctrl["map_stats"]["bvispl_db"]["min_db"] == pytest.approx(-4.0)
+    assert ctrl["map_stats"]["bvispl_db"]["behind_mean_db"] == pytest.approx(-4.0)
+    assert ctrl["controlled"]["mic_bvispl_db"] - ctrl["uncontrolled"]["mic_bvispl_db"] == pytest.approx(-4.0)
+    # window harmonics scaled by 0.5^2
+    w0, w1 = ctrl["uncontrolled"]["window_amplitude"]["4"], ctrl["controlled"]["window_amplitude"]["4"]
+    assert w1 / w0 == pytest.approx(0.25, rel=1e-6)
+    assert ctrl["u_deg"]["phiI_4C"] == pytest.approx(np.rad2deg(2e-3))
+    assert "| yes | yes | yes |" in text
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_quick_study_end_to_end(tmp_path):
+    """`bvi.py study --quick` through the ROS system: every figure and table, finite numbers."""
+    out = tmp_path / "report"
+    log = tmp_path / "study.log"
+    with open(log, "w") as fh:
+        proc = subprocess.Popen([sys.executable, str(ROOT / "bvi.py"), "study", "--quick", "--out", str(out)],
+                                cwd=ROOT, stdout=fh, stderr=subprocess.STDOUT)
+        try:
+            code = proc.wait(timeout=1500)
+        except subprocess.TimeoutExpired:
+            proc.terminate()  # SIGTERM: the study stops its running launches
+            proc.wait(timeout=180)
+            code = "timeout"
+    assert code == 0, log.read_text()[-6000:]
+    text = (out / "REPORT.md").read_text()
+    assert "## Problems" not in text, text[:3000]
+    for fig in ("fig03", "fig04", "fig05", "fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12"):
+        assert list(out.glob(f"{fig}_*.png")), fig
+    numbers = json.loads((out / "numbers.json").read_text())["numbers"]
+    for stage in ("control_torsion_only", "control_full"):
+        assert np.all(np.isfinite(list(numbers[stage]["u_deg"].values())))
+        assert np.isfinite(numbers[stage]["tip_torsion_difference_p2p_deg"])
