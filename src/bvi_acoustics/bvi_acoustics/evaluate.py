@@ -4,7 +4,7 @@ from typing import Optional
 
 import numpy as np
 
-from .f1a import PressureSignals, compute_pressure
+from .f1a import PressureSignals, compute_pressure, source_kinematics
 from .maps import NoiseMap, levels, noise_map
 from .observers import Microphones, load_microphones, load_plane
 from .spectra import controller_outputs
@@ -29,15 +29,17 @@ class AcousticResult:
 
 
 def evaluate(source, microphones: Optional[Microphones] = None, plane=None, n_samples=None, upsample=None,
-             loading="surface", keep_plane_signals=False) -> AcousticResult:
+             loading="surface", keep_plane_signals=False, kinematics=None) -> AcousticResult:
     """Radiate `source` to the microphones (default config/observers.yaml) and optionally a plane
-    (an ObserverPlane or a plane name from the config, frame taken from the source's freestream)."""
+    (an ObserverPlane or a plane name from the config, frame taken from the source's freestream).
+    kinematics: source_kinematics(source, upsample) to reuse; else computed here, once for all observers."""
     mics = microphones if microphones is not None else load_microphones()
     if isinstance(plane, str):
         plane = load_plane(plane, freestream_velocity_m_s=source.freestream_velocity_m_s)
     n_m = len(mics.names)
     obs = mics.position_m if plane is None else np.vstack([mics.position_m, plane.points_m()])
-    sig = compute_pressure(source, obs, n_samples=n_samples, upsample=upsample, loading=loading)
+    kin = kinematics if kinematics is not None else source_kinematics(source, upsample)
+    sig = compute_pressure(source, obs, n_samples=n_samples, upsample=upsample, loading=loading, kinematics=kin)
     mic_sig = PressureSignals(sig.t_s, sig.thickness_pa[:n_m], sig.loading_pa[:n_m], sig.sample_rate_hz,
                               sig.max_resolved_harmonic, sig.source_bandwidth_harmonic, sig.n_tau)
     h_max = sig.max_resolved_harmonic

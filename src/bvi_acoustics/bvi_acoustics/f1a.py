@@ -12,6 +12,7 @@ from .source import SourceError, SourceKinematics
 
 BVISPL_LAST_HARMONIC = 40
 SAMPLES_PER_PERIOD = 4  # samples per period a harmonic needs on both grids to count as resolved
+OBSERVER_BLOCK = 8  # observers radiated per pass over a point's samples (17 x J doubles stay in L2)
 
 
 @dataclass
@@ -62,6 +63,18 @@ def _emit(d, p, j, tau, ox, oy, oz, vx, vy, vz, c0):
     return tau + s, thick, loading
 
 
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _emit_row(d, p, tau0, dtau, ox, oy, oz, w, vx, vy, vz, c0, te, fte, fle):
+    """_emit for all samples j of point p into te/fte/fle[j + 1]; a loop of its own so that
+    LLVM vectorises it (AVX2: 4 samples per instruction; inlined into the kernel it did not)."""
+    for j in range(d.shape[2]):
+        tau = tau0 + j * dtau
+        t, f_t, f_l = _emit(d, p, j, tau, ox + w[0] * tau, oy + w[1] * tau, oz + w[2] * tau, vx, vy, vz, c0)
+        te[j + 1] = t
+        fte[j + 1] = f_t
+        fle[j + 1] = f_l
+
+
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _extend(te, fte, fle, n_j, periodic, period):
     """Node arrays are offset by one (te[j + 1] = t_j); fill the guard nodes 0, n_j + 1, n_j + 2:
@@ -86,10 +99,11 @@ def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, 
     out_t = np.zeros((n_m, n_chunks, n_s))
     out_l = np.zeros((n_m, n_chunks, n_s))
     per_chunk = (n_p + n_chunks - 1) // n_chunks
+    n_blocks = (n_m + OBSERVER_BLOCK - 1) // OBSERVER_BLOCK
     vx, vy, vz = vmed[0], vmed[1], vmed[2]
     inv_dt = 1.0 / dt_obs
-    for item in prange(n_m * n_chunks):
-        m = item // n_chunks
+    for item in prange(n_blocks * n_chunks):
+        blk = item // n_chunks
         ch = item % n_chunks
         te = np.empty(n_j + 3)  # reception times of nodes, offset by one (guard node 0)
         fte = np.empty(n_j + 3)
@@ -98,59 +112,56 @@ def _radiate_kernel(d, tau0, dtau, periodic, period, obs0, w, vmed, c0, t_obs0, 
         inv2 = np.empty(n_j + 1)
         inv3 = np.empty(n_j)
         kk = np.empty(n_j + 3, dtype=np.int64)  # first observer sample at or after each node
-        acc_t = out_t[m, ch]
-        acc_l = out_l[m, ch]
         for p in range(ch * per_chunk, min(n_p, (ch + 1) * per_chunk)):
-            for j in range(n_j):
-                tau = tau0 + j * dtau
-                te[j + 1], fte[j + 1], fle[j + 1] = _emit(d, p, j, tau, obs0[m, 0] + w[0] * tau,
-                                                          obs0[m, 1] + w[1] * tau, obs0[m, 2] + w[2] * tau,
-                                                          vx, vy, vz, c0)
-            _extend(te, fte, fle, n_j, periodic, period)
-            for i in range(n_j + 2):
-                inv1[i] = 1.0 / (te[i + 1] - te[i])
-            for i in range(n_j + 1):
-                inv2[i] = 1.0 / (te[i + 2] - te[i])
-            for i in range(n_j):
-                inv3[i] = 1.0 / (te[i + 3] - te[i])
-            for i in range(n_j + 3):
-                kk[i] = int(np.ceil((te[i] - t_obs0) * inv_dt))
-            if periodic:
-                kk[n_j + 1] = kk[1] + n_s  # the period closes exactly: each sample deposited once
-                j_lo, j_hi = 0, n_j
-            else:
-                j_lo, j_hi = 1, n_j - 2
-            for j in range(j_lo, j_hi):
-                # interval between nodes b = te[j+1] and c = te[j+2]; stencil a, b, c, d = te[j..j+3]
-                k0, k1 = kk[j + 1], kk[j + 2]
-                if not periodic:
-                    k0 = max(k0, 0)
-                    k1 = min(k1, n_s)
-                if k1 <= k0:
-                    continue
-                ta, tb, tc, td = te[j], te[j + 1], te[j + 2], te[j + 3]
-                # cubic Lagrange denominators from the shared reciprocals (no division here)
-                ia = -inv1[j] * inv2[j] * inv3[j]
-                ib = inv1[j] * inv1[j + 1] * inv2[j + 1]
-                ic = -inv2[j] * inv1[j + 1] * inv1[j + 2]
-                id_ = inv3[j] * inv2[j + 1] * inv1[j + 2]
-                ga, gb, gc, gd = fte[j] * ia, fte[j + 1] * ib, fte[j + 2] * ic, fte[j + 3] * id_
-                ha, hb, hc, hd = fle[j] * ia, fle[j + 1] * ib, fle[j + 2] * ic, fle[j + 3] * id_
-                i = k0 % n_s
-                if i < 0:
-                    i += n_s
-                for k in range(k0, k1):
-                    tt = t_obs0 + k * dt_obs
-                    ea, eb, ec, ed = tt - ta, tt - tb, tt - tc, tt - td
-                    wa = eb * ec * ed
-                    wb = ea * ec * ed
-                    wc = ea * eb * ed
-                    wd = ea * eb * ec
-                    acc_t[i] += wa * ga + wb * gb + wc * gc + wd * gd
-                    acc_l[i] += wa * ha + wb * hb + wc * hc + wd * hd
-                    i += 1
-                    if i == n_s:
-                        i = 0
+            for m in range(blk * OBSERVER_BLOCK, min(n_m, (blk + 1) * OBSERVER_BLOCK)):
+                acc_t = out_t[m, ch]
+                acc_l = out_l[m, ch]
+                _emit_row(d, p, tau0, dtau, obs0[m, 0], obs0[m, 1], obs0[m, 2], w, vx, vy, vz, c0, te, fte, fle)
+                _extend(te, fte, fle, n_j, periodic, period)
+                for i in range(n_j + 2):
+                    inv1[i] = 1.0 / (te[i + 1] - te[i])
+                for i in range(n_j + 1):
+                    inv2[i] = 1.0 / (te[i + 2] - te[i])
+                for i in range(n_j):
+                    inv3[i] = 1.0 / (te[i + 3] - te[i])
+                for i in range(n_j + 3):
+                    kk[i] = int(np.ceil((te[i] - t_obs0) * inv_dt))
+                if periodic:
+                    kk[n_j + 1] = kk[1] + n_s  # the period closes exactly: each sample deposited once
+                    j_lo, j_hi = 0, n_j
+                else:
+                    j_lo, j_hi = 1, n_j - 2
+                for j in range(j_lo, j_hi):
+                    # interval between nodes b = te[j+1] and c = te[j+2]; stencil a, b, c, d = te[j..j+3]
+                    k0, k1 = kk[j + 1], kk[j + 2]
+                    if not periodic:
+                        k0 = max(k0, 0)
+                        k1 = min(k1, n_s)
+                    if k1 <= k0:
+                        continue
+                    ta, tb, tc, td = te[j], te[j + 1], te[j + 2], te[j + 3]
+                    # cubic Lagrange denominators from the shared reciprocals (no division here)
+                    ia = -inv1[j] * inv2[j] * inv3[j]
+                    ib = inv1[j] * inv1[j + 1] * inv2[j + 1]
+                    ic = -inv2[j] * inv1[j + 1] * inv1[j + 2]
+                    id_ = inv3[j] * inv2[j + 1] * inv1[j + 2]
+                    ga, gb, gc, gd = fte[j] * ia, fte[j + 1] * ib, fte[j + 2] * ic, fte[j + 3] * id_
+                    ha, hb, hc, hd = fle[j] * ia, fle[j + 1] * ib, fle[j + 2] * ic, fle[j + 3] * id_
+                    i = k0 % n_s
+                    if i < 0:
+                        i += n_s
+                    for k in range(k0, k1):
+                        tt = t_obs0 + k * dt_obs
+                        ea, eb, ec, ed = tt - ta, tt - tb, tt - tc, tt - td
+                        wa = eb * ec * ed
+                        wb = ea * ec * ed
+                        wc = ea * eb * ed
+                        wd = ea * eb * ec
+                        acc_t[i] += wa * ga + wb * gb + wc * gc + wd * gd
+                        acc_l[i] += wa * ha + wb * hb + wc * hc + wd * hd
+                        i += 1
+                        if i == n_s:
+                            i = 0
     res_t = np.zeros((n_m, n_s))
     res_l = np.zeros((n_m, n_s))
     for m in prange(n_m):
@@ -184,14 +195,15 @@ def radiate(kin: SourceKinematics, observers_m, medium_velocity_m_s, speed_of_so
     c0 = float(speed_of_sound_m_s)
     if np.linalg.norm(vmed) >= c0:
         raise SourceError("medium velocity relative to the observer must be subsonic")
-    if np.max(np.einsum("pkj,pkj->pj", kin.data[:, 3:6], kin.data[:, 3:6])) >= 1.0:
+    if _max_mach_sq(kin.data) >= 1.0:
         raise SourceError("source Mach number >= 1: F1A here is for subsonic sources only")
     if periodic:
         if period_s is None or not np.isclose(n_s * dt, period_s, rtol=1e-9):
             raise SourceError("periodic: t_obs_s must be N_s uniform samples of one period_s")
     else:
         _check_coverage(kin, obs, w, vmed, c0, t_obs)
-    n_chunks = max(1, min(kin.data.shape[0], -(-2 * numba.get_num_threads() // obs.shape[0])))
+    n_blocks = -(-obs.shape[0] // OBSERVER_BLOCK)
+    n_chunks = max(1, min(kin.data.shape[0], -(-2 * numba.get_num_threads() // n_blocks)))
     thick, load = _radiate_kernel(kin.data, float(kin.tau0_s), float(kin.dtau_s), bool(periodic),
                                   float(period_s or 0.0), obs, w, vmed, c0, float(t_obs[0]),
                                   float(dt), int(n_s), int(n_chunks))
@@ -222,14 +234,37 @@ def _check_coverage(kin, obs, w, vmed, c0, t_obs):
                           f"[{t_obs[0]:.6g}, {t_obs[-1]:.6g}] s; extend the emission window")
 
 
+@njit(cache=True, error_model="numpy")
+def _max_mach_sq(d):
+    """max |M|^2 over the source samples of SourceKinematics.data (one pass, no temporaries)."""
+    out = 0.0
+    for p in range(d.shape[0]):
+        for j in range(d.shape[2]):
+            out = max(out, d[p, 3, j] * d[p, 3, j] + d[p, 4, j] * d[p, 4, j] + d[p, 5, j] * d[p, 5, j])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _bounds(pos):
+    """(lo (3,), hi (3,), largest |(x, y)|) of points (..., 3) flattened to (N, 3)."""
+    lo, hi = pos[0].copy(), pos[0].copy()
+    r2 = 0.0
+    for i in range(pos.shape[0]):
+        for c in range(3):
+            lo[c] = min(lo[c], pos[i, c])
+            hi[c] = max(hi[c], pos[i, c])
+        r2 = max(r2, pos[i, 0] * pos[i, 0] + pos[i, 1] * pos[i, 1])
+    return lo, hi, np.sqrt(r2)
+
+
 def check_observer_clearance(source, observers_m):
     """Raise if an observer lies within 2 panel sizes of any panel centroid at any azimuth step
     (the panel point quadrature is invalid there); a bounding-box prefilter keeps this cheap."""
     obs = np.atleast_2d(np.asarray(observers_m, dtype=float))
     d_min = 2.0 * np.sqrt(np.max(source.panel_area_m2))
     pos = source.panel_centroid_m
-    lo, hi = pos.min(axis=(0, 1)) - d_min, pos.max(axis=(0, 1)) + d_min
-    r_max = np.max(np.linalg.norm(pos[..., :2], axis=-1)) + d_min
+    lo, hi, r_xy = _bounds(np.ascontiguousarray(pos).reshape(-1, 3))
+    lo, hi, r_max = lo - d_min, hi + d_min, r_xy + d_min
     near = np.nonzero(np.all((obs >= lo) & (obs <= hi), axis=1) & (np.linalg.norm(obs[:, :2], axis=1) <= r_max))[0]
     for m in near:
         dist = np.min(np.linalg.norm(pos - obs[m], axis=-1))
@@ -251,6 +286,20 @@ def blade_sum(signal_pa, n_blades):
     return sum(np.roll(signal_pa, -k * shift, axis=-1) for k in range(n_blades))
 
 
+def n_source_times(source, upsample=None):
+    """Emission samples per revolution: upsample (default_upsample if None) x N_psi."""
+    upsample = default_upsample(source.n_azimuth, source.n_blades) if upsample is None else int(upsample)
+    if upsample < 1:
+        raise SourceError(f"upsample={upsample}: must be >= 1")
+    return upsample * source.n_azimuth
+
+
+def source_kinematics(source, upsample=None) -> SourceKinematics:
+    """source.kinematics at compute_pressure's n_tau: compute once per revolution, pass as
+    kinematics= to every compute_pressure / evaluate call of that source (mic, plane)."""
+    return source.kinematics(n_source_times(source, upsample))
+
+
 def compute_pressure(source, observers_m, n_samples=None, upsample=None, loading="surface",
                      kinematics=None) -> PressureSignals:
     """F1A thickness and loading over one revolution at observers fixed to the hub (hub axes, m).
@@ -264,10 +313,7 @@ def compute_pressure(source, observers_m, n_samples=None, upsample=None, loading
     """
     if loading not in ("surface", "compact"):
         raise SourceError(f"loading='{loading}': must be 'surface' or 'compact'")
-    upsample = default_upsample(source.n_azimuth, source.n_blades) if upsample is None else int(upsample)
-    if upsample < 1:
-        raise SourceError(f"upsample={upsample}: must be >= 1")
-    n_tau = upsample * source.n_azimuth
+    n_tau = n_source_times(source, upsample)
     n_s = n_tau if n_samples is None else int(n_samples)
     if n_s < 4 or n_s % source.n_blades:
         raise SourceError(f"n_samples={n_s}: must be >= 4 and a multiple of n_blades={source.n_blades}")

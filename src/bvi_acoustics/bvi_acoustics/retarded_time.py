@@ -12,9 +12,8 @@ def retarded_delay(dx, dy, dz, vx, vy, vz, c0):
     b = dx * vx + dy * vy + dz * vz
     d2 = dx * dx + dy * dy + dz * dz
     sq = np.sqrt(b * b + a * d2)
-    if b <= 0.0:
-        return (sq - b) / a
-    return d2 / (b + sq)  # same root without cancellation
+    neg = b <= 0.0  # b > 0: the same root as d2 / (b + sq), without cancellation; selects, no branch (SIMD)
+    return (sq - b if neg else d2) / (a if neg else b + sq)
 
 
 def retarded_delay_np(d_m, v_m_s, c0):

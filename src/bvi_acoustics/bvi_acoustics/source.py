@@ -100,6 +100,30 @@ def _to_f1a_channels(d, area, u, c0, rho0):
             d[i, 16, j] = (pd * nz + p * ndz) * ds
 
 
+@njit(parallel=True, cache=True, error_model="numpy")
+def _fill_spectrum(spec, c_pos, c_nrm, c_p, omega, scale, nyq_factor, nyq):
+    """spec[p, :, k] (N_p, 17, >= K) from the rfft coefficients (K, N_p, ...) of position, normal and
+    pressure: [y, y', y'', n, n', p, p'] with d/dtau = i Omega k; irfft normalisation of the longer
+    grid (scale); Nyquist bin split between +-N/2 (nyq_factor), its odd derivatives zero."""
+    n_k, n_p = c_pos.shape[0], c_pos.shape[1]
+    for p in prange(n_p):
+        for k in range(n_k):
+            f = scale * nyq_factor if (nyq and k == n_k - 1) else scale
+            w = omega * k
+            w_odd = 0.0 if (nyq and k == n_k - 1) else w
+            for c in range(3):
+                y = c_pos[k, p, c] * f
+                n = c_nrm[k, p, c] * f
+                spec[p, c, k] = y
+                spec[p, 3 + c, k] = complex(-w_odd * y.imag, w_odd * y.real)  # i w y
+                spec[p, 6 + c, k] = -(w * w) * y
+                spec[p, 9 + c, k] = n
+                spec[p, 12 + c, k] = complex(-w_odd * n.imag, w_odd * n.real)
+            q = c_p[k, p] * f
+            spec[p, 15, k] = q
+            spec[p, 16, k] = complex(-w_odd * q.imag, w_odd * q.real)
+
+
 _WORKSPACE = threading.local()  # per thread: safe under multi-threaded ROS executors
 ROUGH_GEOMETRY_FRACTION = 2.5e-4  # of the largest panel radius (0.5 mm at R = 2 m)
 
@@ -107,8 +131,8 @@ ROUGH_GEOMETRY_FRACTION = 2.5e-4  # of the largest panel radius (0.5 mm at R = 2
 def _check_smooth(pos_coef, n_psi, centroid_m):
     """Warn when panel positions carry harmonics above N_psi/4 per rev (e.g. kinematics resampled
     linearly between azimuth grids): their spectral derivatives give spurious thickness noise."""
-    hi = pos_coef[..., n_psi // 4 + 1:]
-    amp_m = np.sqrt(np.max(np.sum(np.abs(2.0 * hi / n_psi) ** 2, axis=(-1, -2)))) if hi.size else 0.0
+    hi = pos_coef[n_psi // 4 + 1:]  # (K_hi, N_p, 3)
+    amp_m = np.sqrt(np.max(np.sum(np.abs(2.0 * hi / n_psi) ** 2, axis=(0, 2)))) if hi.size else 0.0
     ref_m = np.max(np.linalg.norm(centroid_m[0], axis=-1))
     if amp_m > ROUGH_GEOMETRY_FRACTION * ref_m:
         warnings.warn(f"panel_centroid_m: position content above {n_psi // 4}/rev is {amp_m * 1e3:.2f} mm "
@@ -249,27 +273,16 @@ class AcousticSource:
         if n_tau < n_psi or n_tau % self.n_blades:
             raise SourceError(f"n_tau={n_tau}: must be >= n_azimuth={n_psi} and a multiple of "
                               f"n_blades={self.n_blades}")
-        base = np.concatenate([self.panel_centroid_m, self.panel_normal, self.pressure_pa[..., None]], axis=2)
-        coef = scipy.fft.rfft(np.ascontiguousarray(np.transpose(base, (1, 2, 0))), axis=-1)  # (N_p, 7, K)
-        _check_smooth(coef[:, 0:3], n_psi, self.panel_centroid_m)
-        coef *= n_tau / n_psi  # irfft normalisation of the longer grid
-        n_k = coef.shape[-1]
-        k = 1j * self.omega_rad_s * np.arange(n_k)
+        workers = numba.get_num_threads()
+        rfft = lambda a: scipy.fft.rfft(a, axis=0, workers=workers)  # (K, N_p, ...): no transpose copy
+        c_pos, c_nrm, c_p = rfft(self.panel_centroid_m), rfft(self.panel_normal), rfft(self.pressure_pa)
+        _check_smooth(c_pos, n_psi, self.panel_centroid_m)
+        n_k = c_pos.shape[0]
         nyq = n_psi % 2 == 0
-        if nyq and n_tau > n_psi:
-            coef[..., -1] *= 0.5  # split the Nyquist bin between +-N/2 so the interpolant stays real
-        k_odd = k.copy()
-        if nyq:
-            k_odd[-1] = 0.0  # odd derivatives of the Nyquist cosine vanish on the grid
         spec = _spectrum_workspace((self.n_panels, N_CHANNELS, n_tau // 2 + 1), n_k)
-        spec[:, 0:3, :n_k] = coef[:, 0:3]
-        spec[:, 3:6, :n_k] = coef[:, 0:3] * k_odd
-        spec[:, 6:9, :n_k] = coef[:, 0:3] * k ** 2
-        spec[:, 9:12, :n_k] = coef[:, 3:6]
-        spec[:, 12:15, :n_k] = coef[:, 3:6] * k_odd
-        spec[:, 15, :n_k] = coef[:, 6]
-        spec[:, 16, :n_k] = coef[:, 6] * k_odd
-        data = scipy.fft.irfft(spec, n=n_tau, axis=-1, overwrite_x=False, workers=numba.get_num_threads())
+        _fill_spectrum(spec, c_pos, c_nrm, c_p, self.omega_rad_s, n_tau / n_psi,
+                       0.5 if (nyq and n_tau > n_psi) else 1.0, nyq)
+        data = scipy.fft.irfft(spec, n=n_tau, axis=-1, overwrite_x=False, workers=workers)
         _to_f1a_channels(data, self.panel_area_m2, np.asarray(self.freestream_velocity_m_s, dtype=float),
                          self.speed_of_sound_m_s, self.density_kg_m3)
         return SourceKinematics(data, dtau_s=self.period_s / n_tau)
