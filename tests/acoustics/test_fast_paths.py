@@ -55,7 +55,8 @@ def test_pressure_from_fast_kinematics_equals_reference_path():
 def test_blocked_kernel_equals_one_observer_at_a_time():
     src = synthetic_source(n_azimuth=36, n_chordwise=4, n_spanwise=2)
     kin = src.kinematics(144)
-    obs = load_plane("hart2", freestream_velocity_m_s=src.freestream_velocity_m_s).points_m()[:2 * f1a.OBSERVER_BLOCK + 3]
+    plane = load_plane("hart2", freestream_velocity_m_s=src.freestream_velocity_m_s)
+    obs = plane.points_m()[:2 * f1a.OBSERVER_BLOCK + 3]  # two full blocks and a partial one
     t = np.arange(144) * src.period_s / 144
     args = (src.freestream_velocity_m_s, src.speed_of_sound_m_s, t)
     th, lo = f1a.radiate(kin, obs, *args, periodic=True, period_s=src.period_s)
