@@ -7,6 +7,7 @@ input hash (case, stage settings, controller config, code version) is not recomp
 """
 import argparse
 import json
+import re
 import shutil
 import sys
 import time
@@ -53,7 +54,8 @@ def _run_args(cfg, stage, bag, controller_file, model, nodes, timeout_s, record=
     args = ["--config", cfg.case, "--model", model, "--nodes", nodes, "--timeout-s", f"{timeout_s:.0f}"]
     args += ["--bag", bag] if record else ["--no-bag"]
     if "controller" in nodes:
-        args += ["--workers", cfg.workers, "--controller-config", controller_file]
+        # --verbose: the controller's log lines (database path, identified R^2) go to the study log
+        args += ["--workers", cfg.workers, "--controller-config", controller_file, "--verbose"]
         if stage.max_steps:
             args += ["--max-steps", stage.max_steps]
     return args
@@ -113,7 +115,13 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
             outcome = f"timeout after {stage.timeout_s:.0f} s"
     finally:
         codes = [launch.stop() for launch in reversed(launches)]
-    return {"outcome": outcome, "launch_exit": codes[::-1], "commands": [" ".join(l.command_text()) for l in launches],
+    database = None
+    for launch in launches:
+        for line in launch.lines:
+            m = re.search(r"identification database(?:: cached| saved to) (\S+)", line)
+            if m:
+                database = m.group(1)
+    return {"outcome": outcome, "launch_exit": codes[::-1], "database": database, "commands": [" ".join(l.command_text()) for l in launches],
             "last_command_step": watcher.last_command_step()}
 
 

@@ -76,6 +76,10 @@ def analyse_bag(bag) -> dict:
     out["cost_history"] = [float(s["cost"]) for s in run["status"]
                            if s["state"] not in ("identifying", "settling", "fault")]
     final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)
+    out["u_final_rad"] = np.asarray(final_u).tolist()
+    zs = [s["z_db"] for s in run["status"] if s["state"] not in ("identifying", "settling", "fault")
+          and np.all(np.isfinite(s["z_db"]))]
+    out["z_final_db"] = np.asarray(zs[-1]).tolist() if zs else None
     out["u_deg"] = {n: float(v) for n, v in zip(U_NAMES, np.rad2deg(np.asarray(final_u)))}
     out["states"] = [s["state"] for s in run["status"]]
     out["messages"] = [s["message"] for s in run["status"] if s["state"] in ("finished", "step_limit", "fault",
@@ -123,3 +127,51 @@ def check_finite(a: dict, closed_loop: bool) -> list:
         if not a["step_compute_s"]:
             bad.append("controller step compute time")
     return bad
+
+
+def identification_quality(stem, degree: int, u_final_rad=None, z_final_db=None) -> dict:
+    """How well the least-squares polynomials (Sec. 3.3) describe the open-loop database, and what they
+    predict at the final u against the z measured there."""
+    from bvi_atr_controller.database import Database
+    from bvi_atr_controller.identification import identify
+    db = Database.load(stem)
+    g = identify(db, degree)
+    r2 = g.r2[np.isfinite(g.r2)]
+    t0 = g.gradient(np.zeros(db.u_rad.shape[1]))
+    out = {"database": str(stem), "model": db.model, "plant_key": db.plant_key, "n_cases": len(db),
+           "degree": int(degree), "r2_min": float(r2.min()) if r2.size else float("nan"),
+           "r2_median": float(np.median(r2)) if r2.size else float("nan"),
+           "combined_rms_db": float(g.combined_rms_db),
+           "z_spread_db": float(np.max(np.ptp(db.z_db, axis=0))),
+           "t_norm_db_per_deg": float(np.linalg.norm(t0) * np.deg2rad(1.0)),
+           "t_singular_db_per_deg": (np.linalg.svd(t0, compute_uv=False) * np.deg2rad(1.0)).tolist(),
+           "z0_db": np.asarray(g.z0_db).tolist()}
+    if u_final_rad is not None and z_final_db is not None and np.all(np.isfinite(z_final_db)):
+        pred = g.predict(np.asarray(u_final_rad))
+        out["predicted_z_final_db"] = pred.tolist()
+        out["measured_z_final_db"] = np.asarray(z_final_db).tolist()
+        out["prediction_rms_error_db"] = float(np.sqrt(np.mean((pred - np.asarray(z_final_db)) ** 2)))
+        out["predicted_mean_dz_db"] = float(np.mean(pred - g.z0_db))
+        out["measured_mean_dz_db"] = float(np.mean(np.asarray(z_final_db) - g.z0_db))
+    return out
+
+
+def find_database(model: str, after_s: float, before_s: float):
+    """Fallback when the controller's log did not name it: the newest cached database of this model written
+    while the stage ran (cache/identification/); None if there is none (a database reused from an earlier
+    run is found through the controller's log line only)."""
+    from .processes import ROOT
+    best = None
+    for p in (ROOT / "cache" / "identification").glob("*.json"):
+        t = p.stat().st_mtime
+        if not after_s <= t <= before_s:
+            continue
+        try:
+            import json
+            if json.loads(p.read_text()).get("model") != model:
+                continue
+        except (OSError, ValueError):
+            continue
+        if best is None or t > best.stat().st_mtime:
+            best = p
+    return best.with_suffix("") if best else None

@@ -154,6 +154,44 @@ def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
     checks.append((title, mic_ok, behind_ok, twist_ok))
 
 
+def _identification(cfg, stage, stamp, a, problems):
+    """Identification quality of the stage's database (None with a problem line if not found)."""
+    import yaml
+    from .study_analysis import find_database, identification_quality
+    stem = stamp.get("database")
+    if not stem:
+        t1 = time.mktime(time.strptime(stamp["finished_utc"], "%Y-%m-%d %H:%M:%S UTC")) - time.timezone \
+            if stamp.get("finished_utc") else time.time()
+        stem = find_database(stage.identification_model, t1 - float(stamp.get("wall_s", 0)) - 5, t1 + 5)
+    if not stem:
+        problems.append(f"stage {stage.name}: identification database not named in the controller's log and none "
+                        "written during the stage (reused from an earlier run?): no identification-quality numbers")
+        return None
+    try:
+        degree = int(yaml.safe_load((cfg.bag_root / "controller.yaml").read_text())["identification"]["degree"])
+        return identification_quality(stem, degree, a.get("u_final_rad"), a.get("z_final_db"))
+    except Exception as exc:  # named in the report
+        problems.append(f"stage {stage.name}: identification database {stem}: {type(exc).__name__}: {exc}")
+        return None
+
+
+def _identification_lines(title, q) -> list:
+    lines = [f"Identification ({title}): database `{_rel(q['database'])}`, model {q['model']}, {q['n_cases']} "
+             f"cases, degree {q['degree']}.", "",
+             "| quantity | value |", "|---|---|",
+             f"| R^2 of the pairwise polynomials, min / median | {q['r2_min']:.3f} / {q['r2_median']:.3f} |",
+             f"| superposition error on the combined cases (rms) | {q['combined_rms_db']:.3f} dB |",
+             f"| largest spread of one z_i over the database | {q['z_spread_db']:.3f} dB |",
+             f"| ||T|| at u = 0 (Frobenius) | {q['t_norm_db_per_deg']:.2f} dB/deg |",
+             "| singular values of T at u = 0 | " + ", ".join(f"{v:.2f}" for v in q["t_singular_db_per_deg"])
+             + " dB/deg |"]
+    if "prediction_rms_error_db" in q:
+        lines += [f"| mean z change at the final u, predicted by the polynomials / measured | "
+                  f"{q['predicted_mean_dz_db']:+.3f} / {q['measured_mean_dz_db']:+.3f} dB |",
+                  f"| rms error of the predicted z at the final u | {q['prediction_rms_error_db']:.3f} dB |"]
+    return lines + [""]
+
+
 def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -200,6 +238,10 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
     for name in ("control_torsion_only", "control_full"):
         if name in analyses:
             _stage_sections(name, analyses[name], stamps[name], out, figs, lines, rows, checks)
+            q = _identification(cfg, cfg.stage(name), stamps[name], analyses[name], problems)
+            if q:
+                numbers[name]["identification"] = q
+                lines += _identification_lines(FIGS[name][4], q)
     total = sum(float(s.get("wall_s", 0.0)) for s in stamps.values())
     rows.append(_row("total wall time of the stages (target < 2 h)", PAPER["total_wall_s"], total, "s", "stamps",
                      0, ""))

@@ -10,16 +10,16 @@ stages:
     kind: open_loop
     model: full
     spectra: 2
-    timeout_s: 600
+    timeout_s: 1500
   - name: control_torsion_only
     kind: closed_loop
     model: torsion_only
     identification_model: torsion_only
     max_steps: 3
-    timeout_s: 900
+    timeout_s: 1800
   - name: control_full
     kind: closed_loop
     model: full
     identification_model: torsion_only
     max_steps: 3
-    timeout_s: 900
+    timeout_s: 1800

@@ -69,3 +69,13 @@ def write_stage_bag(bag_dir, n_steps: int = 2, reduction: float = 0.5, model: st
                                 z_db=np.full(12, 70.0), cost=10.0, state="finished", message="final measurement"))
     writer.close()
     return bag_dir
+
+
+def write_linear_database(stem, t_db_per_rad: np.ndarray, z0_db: float = 80.0, model: str = "torsion_only"):
+    """An open-loop database z = z0 + T u (exactly linear: the identified T must be T, R^2 = 1)."""
+    from bvi_atr_controller.database import Database, DatabaseDesign, case_key
+    design = DatabaseDesign(amplitudes_rad=(np.deg2rad(0.2),), n_combined=2)
+    cases = design.cases()
+    z = {case_key("synthetic", model, c.u_rad): z0_db + t_db_per_rad @ c.u_rad for c in cases}
+    Database.assemble(cases, z, "synthetic", model).save(stem)
+    return stem

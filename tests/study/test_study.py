@@ -74,13 +74,19 @@ def test_report_from_synthetic_bags(tmp_path):
     """Every figure and table of the report from bags alone; the numbers are the ones put into the bags."""
     pytest.importorskip("rclpy")
     from bvi_cli.study_report import write_report
-    from tests.study.synthetic_bag import write_stage_bag
+    from bvi_cli.study import controller_yaml
+    from tests.study.synthetic_bag import write_linear_database, write_stage_bag
     cfg = load_study(QUICK_CONFIG)
     cfg.bag_root = tmp_path / "bags"
+    cfg.bag_root.mkdir()
+    (cfg.bag_root / "controller.yaml").write_text(controller_yaml(cfg))
+    t = np.random.default_rng(1).normal(size=(12, 8)) * 300.0
+    db = write_linear_database(tmp_path / "db", t)
     stamps = {}
     for stage, steps in (("baseline_full", 0), ("control_torsion_only", 2), ("control_full", 1)):
         write_stage_bag(cfg.bag_root / stage, n_steps=steps, reduction=0.5)
-        stamps[stage] = {"outcome": "finished", "wall_s": 60.0, "commands": [f"python3 bvi.py run ({stage})"]}
+        stamps[stage] = {"outcome": "finished", "wall_s": 60.0, "commands": [f"python3 bvi.py run ({stage})"],
+                         "database": str(db)}
     report = write_report(cfg, stamps, tmp_path / "report", quick=True, run_wall_s=1.0)
     text = report.read_text()
     pngs = sorted(p.name for p in report.parent.glob("*.png"))
@@ -103,6 +109,9 @@ def test_report_from_synthetic_bags(tmp_path):
     assert w1 / w0 == pytest.approx(0.25, rel=1e-6)
     assert ctrl["u_deg"]["phiI_4C"] == pytest.approx(np.rad2deg(2e-3))
     assert "| yes | yes | yes |" in text
+    q = ctrl["identification"]
+    assert q["n_cases"] == 19 and q["r2_min"] == pytest.approx(1.0) and q["combined_rms_db"] < 1e-9
+    assert q["t_norm_db_per_deg"] == pytest.approx(np.linalg.norm(t) * np.deg2rad(1.0))
 
 
 @pytest.mark.ros
