@@ -132,6 +132,9 @@ def main(argv) -> int:
     ap.add_argument("--out", help="report folder (default report/, --quick: report_quick/ under the bag root); "
                                   "bags then go to <out>/bags/")
     ap.add_argument("--stage", action="append", default=[], help="rerun this stage (repeatable)")
+    ap.add_argument("--reuse-finished", action="store_true",
+                    help="keep finished stages with the same stage settings even if the cores' code changed since "
+                         "(the report lists each stage's code version)")
     ap.add_argument("--report-only", action="store_true", help="no stage runs: analyse existing bags, write the report")
     a = ap.parse_args(argv)
     import signal
@@ -159,6 +162,7 @@ def main(argv) -> int:
     _log(f"config {cfg.path.relative_to(ROOT) if cfg.path.is_relative_to(ROOT) else cfg.path}, case "
          f"{cfg.case.relative_to(ROOT)}, bags {cfg.bag_root}, report {out}, code version {code}")
     t_study = time.perf_counter()
+    case_rel = str(cfg.case.relative_to(ROOT))
     stamps, failed = {}, []
     watcher = env = None
     try:
@@ -166,10 +170,13 @@ def main(argv) -> int:
             bag = cfg.bag_root / stage.name
             digest = stage_hash(cfg, stage, ctrl_text, code)
             stamp = read_stamp(bag)
-            if a.report_only or (stamp and stamp.get("hash") == digest and stamp.get("outcome") == "finished"
-                                 and stage.name not in a.stage):
+            finished = bool(stamp) and stamp.get("outcome") == "finished" and stage.name not in a.stage
+            same = finished and (stamp.get("hash") == digest or (
+                a.reuse_finished and stamp.get("stage") == stage.__dict__ and stamp.get("case") == case_rel))
+            if a.report_only or same:
                 if stamp:
-                    why = "report only" if a.report_only else "inputs unchanged"
+                    why = "report only" if a.report_only else ("inputs unchanged" if stamp.get("hash") == digest
+                                                                else "--reuse-finished: code changed since")
                     _log(f"stage {stage.name}: kept ({why}; recorded {stamp.get('finished_utc')}, "
                          f"{stamp.get('wall_s', 0):.0f} s)")
                     stamps[stage.name] = stamp
@@ -191,7 +198,12 @@ def main(argv) -> int:
             _log(f"stage {stage.name}: start ({stage.kind}, rotor model {stage.model}"
                  + (f", identification on {stage.identification_model}" if stage.kind == "closed_loop" else "") + ")")
             t0 = time.perf_counter()
-            result = run_stage(cfg, stage, bag, controller_file, watcher, env)
+            try:
+                result = run_stage(cfg, stage, bag, controller_file, watcher, env)
+            except SystemExit as exc:  # SIGTERM: the launches are stopped; report what the other stages have
+                _log(f"stage {stage.name}: interrupted ({exc}) after {time.perf_counter() - t0:.0f} s")
+                failed.append(stage.name)
+                break
             result.update(hash=digest, stage=stage.__dict__, wall_s=time.perf_counter() - t0, code_version=code,
                           finished_utc=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
                           case=str(cfg.case.relative_to(ROOT)))

@@ -260,15 +260,16 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
             f"{run_wall_s / 60:.1f} min (stages kept from earlier runs are not recomputed).", ""]
     if quick:
         head += [f"> {REASONS['resolution']}.", ""]
-    head += ["## Stages", "", "| stage | outcome | wall | recorded | bag | command(s) |", "|---|---|---|---|---|---|"]
+    head += ["## Stages", "", "| stage | outcome | wall | recorded | code version | bag | command(s) |",
+             "|---|---|---|---|---|---|---|"]
     for stage in cfg.stages:
         s = stamps.get(stage.name)
         if s:
             head.append(f"| {stage.name} | {s.get('outcome')} | {s.get('wall_s', 0) / 60:.1f} min | "
-                        f"{s.get('finished_utc', '')} | `{_rel(s.get('bag', ''))}` | "
+                        f"{s.get('finished_utc', '')} | {s.get('code_version', '')} | `{_rel(s.get('bag', ''))}` | "
                         + "<br>".join(f"`{c}`" for c in s.get("commands", [])) + " |")
         else:
-            head.append(f"| {stage.name} | not run | | | | |")
+            head.append(f"| {stage.name} | not run | | | | | |")
     head.append("")
     if problems:
         head += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
