@@ -178,12 +178,13 @@ def launch(args, case_file: Path, quick: bool) -> int:
                             _step_limit(args, overrides))
     finally:
         t_stop = time.perf_counter()
-        for name in ["controller", "acoustics", "rotor", "view"] + [n for n in children if n.startswith("worker")] \
-                + ["recorder"]:
-            if name in children:
-                code = children[name].stop()
-                if code not in (0, -2, 130) and verbose:
-                    print(f"  [{name}] exit status {code}", flush=True)
+        from .processes import stop_all
+        codes = stop_all([c for n, c in children.items() if n != "recorder"])
+        if "recorder" in children:  # last, so that it has the final messages
+            codes["recorder"] = children["recorder"].stop()
+        for name, code in codes.items():
+            if code not in (0, -2, 130) and verbose:
+                print(f"  [{name}] exit status {code}", flush=True)
         print(f"stopped all processes in {time.perf_counter() - t_stop:.1f} s", flush=True)
     if monitor is None:
         return 1
@@ -253,8 +254,13 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
                 break
         if time.perf_counter() - last_beat > 15.0:
             last_beat = time.perf_counter()
-            print(f"[{_fmt_s(elapsed)}] revolution {monitor.revolution}, control step in force "
-                  f"{monitor.control_step}, {len(monitor.harmonics)} spectra received", flush=True)
+            if monitor.revolution < 0:
+                state = "starting: the rotor solves its baseline, the controller and workers build the plant"
+            else:
+                state = (f"revolution {monitor.revolution}, control step in force {monitor.control_step}, "
+                         f"{len(monitor.harmonics)} spectra received")
+            last = monitor.status[-1] if monitor.status else None
+            print(f"[{_fmt_s(elapsed)}] {state}" + (f"; controller: {last.state}" if last else ""), flush=True)
         dead = [n for n, c in children.items() if not c.alive() and n != "view" and n not in reported]
         if dead and keep_going:
             reported.update(dead)

@@ -21,12 +21,30 @@ def ros_init(argv=None):
     return rclpy.utilities.remove_ros_args(argv)
 
 
+_BUSY = threading.Event()
+
+
+class interruptible:
+    """Context of a long computation (a rotor solve, a case): SIGINT/SIGTERM inside it raises
+    KeyboardInterrupt there, so a node stops within one Python-level step instead of finishing it."""
+
+    def __enter__(self):
+        _BUSY.set()
+
+    def __exit__(self, *exc):
+        _BUSY.clear()
+        return False
+
+
 def stop_event() -> threading.Event:
-    """An event set by SIGINT or SIGTERM."""
+    """An event set by SIGINT or SIGTERM (which also interrupt an `interruptible` computation)."""
     event = threading.Event()
 
     def handler(signum, frame):
         event.set()
+        if _BUSY.is_set():
+            _BUSY.clear()
+            raise KeyboardInterrupt(f"signal {signum}")
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
     return event
@@ -71,6 +89,20 @@ def isolated_env(base=None) -> dict:
     return env
 
 
+def stop_all(children, timeout_s: float = 20.0) -> dict:
+    """SIGINT to all at once, then SIGTERM, then SIGKILL to whoever is left after timeout_s each."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        live = [c for c in children if c.alive()]
+        if not live:
+            break
+        for c in live:
+            c.send(sig)
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and any(c.alive() for c in live):
+            time.sleep(0.1)
+    return {c.name: c.stop(timeout_s=1.0) for c in children}
+
+
 class Child:
     """One node process; its output lines go to `on_line(name, line)`."""
 
@@ -95,6 +127,13 @@ class Child:
 
     def alive(self) -> bool:
         return self.proc.poll() is None
+
+    def send(self, sig) -> None:
+        if self.alive():
+            try:
+                self.proc.send_signal(sig)
+            except ProcessLookupError:
+                pass
 
     def stop(self, timeout_s: float = 15.0, sig=signal.SIGINT) -> int:
         """SIGINT, then SIGTERM, then SIGKILL, each after `timeout_s`; returns the exit status."""
@@ -191,13 +230,21 @@ def node_main(node_factory, name: str, argv=None, done=None) -> int:
     stop = stop_event()
     node = None
     try:
-        node = node_factory(args)
+        with interruptible():
+            node = node_factory(args)
     except ParameterError as exc:
         if rclpy.ok():
             rclpy.shutdown()
         return parameter_error(name, exc)
+    except KeyboardInterrupt:
+        print(f"{name}: stopped during start-up", flush=True)
+        if rclpy.ok():
+            rclpy.shutdown()
+        return 0
     try:
         node.run(stop) if hasattr(node, "run") else spin_until(node, stop)
+    except KeyboardInterrupt:
+        print(f"{name}: stopped during a computation", flush=True)
     finally:
         if hasattr(node, "close"):
             node.close()

@@ -13,7 +13,7 @@ import numpy as np
 from bvi_acoustics import f1a, observers, spectra
 from bvi_acoustics.source import AcousticSource
 from bvi_cli.convert import arrays, fill, message_class, stamp, topic_qos
-from bvi_cli.processes import declare, node_main
+from bvi_cli.processes import declare, interruptible, node_main
 
 PARAMETERS = [
     ("observers_file", "", "observer YAML (microphones, planes); empty = the package's config/observers.yaml", None),
@@ -149,7 +149,8 @@ class AcousticsNode:
                 for msg in msgs:
                     if stop.is_set():
                         break
-                    self.process(msg)
+                    with interruptible():
+                        self.process(msg)
         executor.remove_node(self.node)
 
     def destroy_node(self):

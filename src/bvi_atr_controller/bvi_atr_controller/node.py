@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_cli.convert import fill, message_class, stamp, stamp_s, topic_qos
-from bvi_cli.processes import ROOT, ParameterError, declare, node_main, parse_overrides
+from bvi_cli.processes import ROOT, ParameterError, declare, interruptible, node_main, parse_overrides
 
 PARAMETERS = [
     ("config_file", "", "controller YAML; empty = the package's config/controller.yaml", None),
@@ -97,7 +97,8 @@ class ControllerNode:
         self._status("identifying", "building the plant (baseline rotor solution, torsion inverse)")
         t0 = time.perf_counter()
         from .farm_client import wire_key
-        _, key, inverse = build_plant(self.p["plant"], self.cfg, self.p["case_file"] or None)
+        with interruptible():
+            _, key, inverse = build_plant(self.p["plant"], self.cfg, self.p["case_file"] or None)  # solves the baseline
         key = wire_key(key)
         self._log(f"plant {key}: ready in {time.perf_counter() - t0:.1f} s")
         cases = self.cfg.design.cases()

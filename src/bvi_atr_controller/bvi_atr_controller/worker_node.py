@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
-from bvi_cli.processes import ParameterError, declare, node_main, parse_overrides
+from bvi_cli.processes import ParameterError, declare, interruptible, node_main, parse_overrides
 
 PARAMETERS = [
     ("worker_name", "", "service suffix; empty = <host>_<pid>", None),
@@ -64,7 +64,8 @@ class WorkerNode:
                                 f"was for {request.case_key!r} model {request.model!r}")
             return response
         try:
-            result = self.evaluate(np.asarray(request.u_rad, dtype=float))
+            with interruptible():
+                result = self.evaluate(np.asarray(request.u_rad, dtype=float))
         except Exception as exc:  # reported to the client, which stops the database with this message
             response.success = False
             response.message = f"case {request.case_index}: {type(exc).__name__}: {exc}"

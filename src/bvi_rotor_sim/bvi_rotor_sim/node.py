@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from bvi_cli.convert import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
-from bvi_cli.processes import ParameterError, declare, node_main
+from bvi_cli.processes import ParameterError, declare, interruptible, node_main
 
 PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = src/bvi_rotor_sim/config/hart2_default.yaml", None),
@@ -105,8 +105,9 @@ class RotorSimNode:
         from bvi_rotor_sim.solver import solve_rotor
         self._fresh = True  # the next published revolution carries the new surface pressure
         t0 = time.perf_counter()
-        solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
-                               inflow=self._inflow())
+        with interruptible():
+            solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
+                                   inflow=self._inflow())
         wall = time.perf_counter() - t0
         self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
                   f"{solution.thrust_n:.1f} N, {wall:.2f} s")
