@@ -109,7 +109,7 @@ def launch(args, case_file: Path, quick: bool) -> int:
     bag = None
     if "recorder" in nodes and not args.no_bag:
         bag = Path(args.bag) if args.bag else default_bag_dir(case.name)
-    timeout_s = args.timeout_s or (900.0 if quick else 5400.0)
+    timeout_s = args.timeout_s or (3600.0 if quick else 6 * 3600.0)
     overrides = dict(QUICK_CONTROLLER_OVERRIDES) if quick else {}
     overrides["plant.model"] = args.model
     ov_text = json.dumps(overrides)

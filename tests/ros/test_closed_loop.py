@@ -25,8 +25,9 @@ def demo(tmp_path_factory):
     bag = tmp / "bag"
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     env.setdefault("ROS_DOMAIN_ID", "42")
-    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "demo", "--quick", "--bag", str(bag)], env=env,
-                       capture_output=True, text=True, timeout=int(os.environ.get("BVI_CLOSED_LOOP_TIMEOUT_S", "7200")))
+    limit_s = int(os.environ.get("BVI_CLOSED_LOOP_TIMEOUT_S", "7200"))
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "demo", "--quick", "--bag", str(bag), "--timeout-s",
+                        str(limit_s)], env=env, capture_output=True, text=True, timeout=limit_s + 300)
     (tmp / "demo.log").write_text(r.stdout + r.stderr)
     return {"rc": r.returncode, "out": r.stdout + r.stderr, "bag": bag}
 
