@@ -23,9 +23,9 @@ PAPER = {
     "controller_step_s": 0.1,
     "total_wall_s": 7200.0,  # the issue's target, not a paper number
 }
-FIGS = {"control_torsion_only": ("5", "6", "7", "8", "only-torsion rotor (Sec. 4.2)", "Table 2"),
+FIGS = {"control_torsion_only": ("5", "6", "7", "8", "only-torsion rotor (Sec. 4.2)", "Table 2", "4.2 only-torsion"),
         "control_full": ("9", "10", "11", "12", "complete aeroelastic rotor, T from the only-torsion model (Sec. 4.3)",
-                         "Table 3")}
+                         "Table 3", "4.3 full")}
 # Why our numbers can differ from the paper's (referenced from the flagged rows).
 REASONS = {
     "inflow": "wake model: our periodic free-wake BEM (bvi_rotor_sim.bem) is a different implementation, at "
@@ -37,7 +37,10 @@ REASONS = {
     "weights": "W_z, W_u (controller.yaml) are not published: the control effort (|u|, tip twist) scales with "
                "W_u; the paper's values are unknown",
     "mic": "controller microphone position (rear of the left skid) is our estimate for a 40 % Bo105 fuselage",
-    "resolution": "the --quick run uses the coarse case (72 azimuth steps, 8+8 x 10 panels) and a small "
+    "resolution": "resolution: the window [260, 320] deg holds 30 azimuth samples at 180 steps per revolution "
+                  "(12 at the coarse case's 72: window harmonics above 6 alias), the wake and blade panels set how "
+                  "sharp a BVI impulse can be",
+    "quick": "the --quick run uses the coarse case (72 azimuth steps, 8+8 x 10 panels) and a small "
                   "identification: not comparable with the paper, only a check that every number is produced",
 }
 
@@ -59,10 +62,16 @@ def _flag(paper, ours) -> str:
     return "ok"
 
 
-def _row(name, paper, ours, unit, src, nd=3, reasons=""):
+def _row(name, paper, ours, unit, src, nd=3, reasons="", limit=False):
+    """One headline row; limit=True: the paper's value is an upper bound (ok if ours is below it)."""
     diff = None if (paper is None or ours is None) else ours - paper
-    return (f"| {name} | {_fmt(paper, nd) if paper is not None else 'not given'} | {_fmt(ours, nd)} | "
-            f"{_fmt(diff, nd)} | {unit} | {_flag(paper, ours) if paper is not None else ''} | {reasons} | {src} |")
+    if limit:
+        flag = "n/a" if ours is None or not np.isfinite(ours) else ("ok (below)" if ours < paper else "**above**")
+        shown = f"< {paper:.{nd}f}"
+    else:
+        flag = _flag(paper, ours) if paper is not None else ""
+        shown = _fmt(paper, nd) if paper is not None else "not given"
+    return f"| {name} | {shown} | {_fmt(ours, nd)} | {_fmt(diff, nd)} | {unit} | {flag} | {reasons} | {src} |"
 
 
 def _src(stamp, stage):
@@ -79,7 +88,7 @@ def _rel(p):
 
 
 def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
-    f_win, f_tip, f_map, f_diff, title, table = FIGS[name]
+    f_win, f_tip, f_map, f_diff, title, table, tag = FIGS[name]
     src = _src(stamp, name)
     p = PAPER[name]
     figs += F.fig_window(out, a, f_win, f"fig{int(f_win):02d}_{name}_window.png", title)
@@ -90,48 +99,47 @@ def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
         figs += F.fig_difference(out, a, f_diff, f"fig{int(f_diff):02d}_{name}_difference_maps.png", title)
     figs += F.fig_mic(out, a, f"{name}_mic_harmonics.png", title)
     figs += F.fig_history(out, a, f"{name}_history.png", title)
-    r = REASONS
-    why = f"{r['inflow']}; {r['weights']}"
-    rows.append(_row(f"{table[-1]}: tip torsion difference, peak-to-peak (Fig. {f_tip})", p["p2p_deg"],
+    why = "[inflow], [weights]"
+    rows.append(_row(f"{tag}: tip torsion difference, peak-to-peak (Fig. {f_tip})", p["p2p_deg"],
                      a["tip_torsion_difference_p2p_deg"], "deg", src, reasons=why))
     s = a.get("map_stats", {})
     for f, lab in (("bvispl_db", "BVISPL"), ("oaspl_db", "OASPL")):
         if f in s:
             key = lab.lower()
-            rows.append(_row(f"{table[-1]}: plane {lab} max reduction (Fig. {f_diff})", p[f"{key}_min_db"],
-                             s[f]["min_db"], "dB", src, 2, r["inflow"]))
-            rows.append(_row(f"{table[-1]}: plane {lab} max increase (Fig. {f_diff})", p[f"{key}_max_db"],
-                             s[f]["max_db"], "dB", src, 2, r["inflow"]))
+            rows.append(_row(f"{tag}: plane {lab} max reduction (Fig. {f_diff})", p[f"{key}_min_db"],
+                             s[f]["min_db"], "dB", src, 2, "[inflow], [mic]"))
+            rows.append(_row(f"{tag}: plane {lab} max increase (Fig. {f_diff})", p[f"{key}_max_db"],
+                             s[f]["max_db"], "dB", src, 2, "[inflow], [mic]"))
     if "bvispl_db" in s:
-        rows.append(_row(f"{table[-1]}: BVISPL change behind the rotor (x > R), mean / min", None,
+        rows.append(_row(f"{tag}: BVISPL change behind the rotor (x > R), mean / min", None,
                          s["bvispl_db"]["behind_mean_db"], "dB", src, 2,
                          f"min {s['bvispl_db']['behind_min_db']:+.2f} dB, "
                          f"{100 * s['bvispl_db']['behind_fraction_reduced']:.0f} % of the points reduced"))
     u, c = a["uncontrolled"], a["controlled"]
     if "mic_bvispl_db" in c:
-        rows.append(_row(f"{table[-1]}: controller-mic BVISPL change", None,
+        rows.append(_row(f"{tag}: controller-mic BVISPL change", None,
                          c["mic_bvispl_db"] - u["mic_bvispl_db"], "dB", src, 2,
                          f"{u['mic_bvispl_db']:.2f} -> {c['mic_bvispl_db']:.2f} dB"))
-        rows.append(_row(f"{table[-1]}: controller-mic OASPL change", None,
+        rows.append(_row(f"{tag}: controller-mic OASPL change", None,
                          c["mic_oaspl_db"] - u["mic_oaspl_db"], "dB", src, 2,
                          f"{u['mic_oaspl_db']:.2f} -> {c['mic_oaspl_db']:.2f} dB"))
     for k in (4, 5):
         w0, w1 = u["window_amplitude"].get(k), c["window_amplitude"].get(k)
         if w0:
-            rows.append(_row(f"{table[-1]}: window harmonic {k} of Cn M^2, controlled / uncontrolled "
+            rows.append(_row(f"{tag}: window harmonic {k} of Cn M^2, controlled / uncontrolled "
                              f"(Fig. {f_win}b)", None, w1 / w0, "-", src, 3,
                              "paper: 'significant reduction' (no number)"))
     hub = max(abs(c["hub_nbrev"][h] - u["hub_nbrev"][h]) / max(abs(u["hub_nbrev"][h]), 1e-9) for h in HUB_NAMES)
-    rows.append(_row(f"{table[-1]}: largest relative change of an N_b/rev hub load", 0.0, hub, "-", src, 4,
+    rows.append(_row(f"{tag}: largest relative change of an N_b/rev hub load", 0.0, hub, "-", src, 4,
                      "paper: 'no influence' / 'no differences'"))
     if a["step_compute_s"]:
-        rows.append(_row(f"{table[-1]}: controller compute per iteration (median)", PAPER["controller_step_s"],
+        rows.append(_row(f"{tag}: controller compute per iteration (median)", PAPER["controller_step_s"],
                          float(np.median(a["step_compute_s"])), "s", src, 4,
-                         f"paper: < 0.1 s on one 1.7 GHz AMD core; here {platform.processor() or platform.machine()}, "
-                         f"{os.cpu_count()} shared cores"))
+                         f"paper: one 1.7 GHz AMD core; here {platform.machine()}, {os.cpu_count()} shared cores; "
+                         f"max {max(a['step_compute_s']):.4f} s", limit=True))
     # Table 2 / 3 side by side
     paper_u = PAPER["table2_deg" if table == "Table 2" else "table3_deg"]
-    lines += [f"### {table} ({title}): control variables, deg", "",
+    lines += [f"## {title}", "", f"### {table}: control variables, deg", "",
               "| variable | paper | ours | ours / paper |", "|---|---|---|---|"]
     for n, pv in zip(U_NAMES, paper_u):
         ov = a["u_deg"][n]
@@ -192,6 +200,45 @@ def _identification_lines(title, q) -> list:
     return lines + [""]
 
 
+def _findings(analyses, numbers) -> list:
+    """Plain statements derived from the numbers: what matches, what does not, and the evidence for why."""
+    out = []
+    b = analyses.get("baseline_full")
+    if b:
+        dom = b["uncontrolled"]["dominant_window_harmonics"]
+        out.append(f"- Baseline window spectrum: dominant harmonics {dom} (paper 4, 5); Cn M^2 >= 7/rev peak-to-peak "
+                   f"{b['uncontrolled']['cn_m2_hf_peak_to_peak']:.4f}.")
+    for name in ("control_torsion_only", "control_full"):
+        a = analyses.get(name)
+        if not a:
+            continue
+        title = FIGS[name][4]
+        u, c = a["uncontrolled"], a["controlled"]
+        q = numbers[name].get("identification", {})
+        d_mic = c.get("mic_bvispl_db", np.nan) - u.get("mic_bvispl_db", np.nan)
+        j = a["cost_history"]
+        line = (f"- {title}: {a['control_steps']} control steps, J {j[0]:.4g} -> {j[-1]:.4g}; " if j else
+                f"- {title}: no control step; ")
+        line += (f"controller-mic BVISPL {d_mic:+.2f} dB, tip twist p2p {a['tip_torsion_difference_p2p_deg']:.3f} deg, "
+                 f"|u| {np.linalg.norm(list(a['u_deg'].values())):.4f} deg (paper "
+                 f"{np.linalg.norm(PAPER['table2_deg' if name == 'control_torsion_only' else 'table3_deg']):.3f}).")
+        if q:
+            line += (f" Identification: R^2 min {q['r2_min']:.3f}, superposition rms {q['combined_rms_db']:.3f} dB, "
+                     f"||T|| {q['t_norm_db_per_deg']:.2f} dB/deg.")
+            if "predicted_mean_dz_db" in q:
+                pr, me = q["predicted_mean_dz_db"], q["measured_mean_dz_db"]
+                line += f" Mean z change at the final u: predicted {pr:+.3f} dB, measured {me:+.3f} dB"
+                if pr < 0 <= me:
+                    line += (" -> the polynomials predicted a reduction the plant did not deliver (model error "
+                             f"{q['prediction_rms_error_db']:.3f} dB rms: identification / nonlinearity).")
+                elif abs(pr) < 0.05:
+                    line += " -> the identified T (with W_u) gives almost no predicted benefit: weights or T too small."
+                else:
+                    line += "."
+        out.append(line)
+    return out
+
+
 def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -229,7 +276,7 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
         dom = u["dominant_window_harmonics"]
         rows.append(f"| baseline: dominant window harmonics of Cn M^2 (Fig. 4b) | 4, 5 | "
                     f"{', '.join(map(str, dom))} | {'same' if sorted(dom) == [4, 5] else 'differs'} | - | "
-                    f"{'ok' if sorted(dom) == [4, 5] else '**differs**'} | {REASONS['inflow']} | {src} |")
+                    f"{'ok' if sorted(dom) == [4, 5] else '**differs**'} | [inflow], [resolution] | {src} |")
         rows.append(_row("baseline: Cn M^2 >= 7/rev peak-to-peak at 0.87 R (Fig. 3)", None,
                          u["cn_m2_hf_peak_to_peak"], "-", src, 4, "paper: plotted, not tabulated"))
         rows.append(_row("baseline: controller-mic BVISPL", None, u.get("mic_bvispl_db"), "dB", src, 2, ""))
@@ -243,8 +290,9 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
                 numbers[name]["identification"] = q
                 lines += _identification_lines(FIGS[name][4], q)
     total = sum(float(s.get("wall_s", 0.0)) for s in stamps.values())
-    rows.append(_row("total wall time of the stages (target < 2 h)", PAPER["total_wall_s"], total, "s", "stamps",
-                     0, ""))
+    rows.append(_row("total wall time of the stages (issue target)", PAPER["total_wall_s"], total, "s",
+                     "study_stage.json of each bag", 0, "", limit=True))
+    lines = ["## Findings (derived from the numbers)", ""] + _findings(analyses, numbers) + [""] + lines
     md = _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, run_wall_s)
     (out / "REPORT.md").write_text(md)
     (out / "numbers.json").write_text(json.dumps({"stamps": stamps, "numbers": numbers}, indent=1, default=float))
@@ -259,7 +307,7 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
             f"Total wall time of the stages: **{total / 60:.1f} min** (target < 120 min); this invocation "
             f"{run_wall_s / 60:.1f} min (stages kept from earlier runs are not recomputed).", ""]
     if quick:
-        head += [f"> {REASONS['resolution']}.", ""]
+        head += [f"> {REASONS['quick']}.", ""]
     head += ["## Stages", "", "| stage | outcome | wall | recorded | code version | bag | command(s) |",
              "|---|---|---|---|---|---|---|"]
     for stage in cfg.stages:
@@ -285,10 +333,10 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
              "Flag: **sign** = opposite sign, **x2** = more than a factor 2 apart, ok = within a factor 2.", "",
              "| quantity | paper | ours | ours - paper | unit | flag | note / why | bag and command |",
              "|---|---|---|---|---|---|---|---|"] + rows + [""]
-    head += ["## Tables 2 and 3, hub loads", ""] + lines
+    head += lines
     head += ["## Figures", ""]
     for name, cap in figs:
         head += [f"![{name}]({name})", "", f"*{cap}*", ""]
     head += ["## Why we differ (sources of difference referenced above)", ""]
-    head += [f"- **{k}**: {v}." for k, v in REASONS.items()] + [""]
+    head += [f"- **[{k}]** {v}." for k, v in REASONS.items()] + [""]
     return "\n".join(head)
