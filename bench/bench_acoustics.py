@@ -172,6 +172,10 @@ def _run(quick):
                 (lambda: base["evaluate"].evaluate(old_src, plane=plane)) if base else None, rep_plane)
     _before_after(rows, "HART II plane 17 x 13 + 2 mics, evaluate(), wall", o, n, 1.0, "s",
                   f"target < 5 s; kinematics once for mics + plane; load {os.getloadavg()[0]:.1f}", 5.0)
+    o, n = pair(_one_thread(lambda: evaluate(src, plane=plane)),
+                _one_thread(lambda: base["evaluate"].evaluate(old_src, plane=plane)) if base else None, rep_plane, cpu)
+    _before_after(rows, "HART II plane 17 x 13 + 2 mics, evaluate(), 1 thread CPU", o, n, 1.0, "s",
+                  "the work itself (target is wall < 5 s)", 5.0)
     res = evaluate(src)
     _row(rows, "max resolved BPF harmonic at default upsampling", res.max_resolved_harmonic, "harmonic",
          f"n_tau = n_samples = {n_tau}; >= 4 samples per period; BVISPL needs 40")
