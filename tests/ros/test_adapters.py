@@ -1,0 +1,103 @@
+"""The node adapters are faithful: what the nodes publish equals the cores called directly.
+
+Rotor node (coarse case, uniform inflow) -> /rotor/blade_state vs solve_rotor; surface stand-in
+(bvi_acoustics.synthetic blade) -> acoustics node -> /acoustics/bpf_harmonics, mic_signals and
+noise_map vs f1a.compute_pressure + spectra on the same surface. Tolerance 1e-9 relative (the same
+code on the same inputs; only thread scheduling of numba reductions can differ).
+"""
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tests.conftest import requires_ros
+from tests.ros.helpers import ROOT, start, stop, wait_for_line
+
+pytestmark = [requires_ros, pytest.mark.ros]
+COARSE = ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml"
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory, request):
+    import os
+    tmp = tmp_path_factory.mktemp("adapters")
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env.setdefault("ROS_DOMAIN_ID", "42")
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+    bag = tmp / "bag"
+    procs = [start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)], env, tmp / "rec.log")]
+    assert wait_for_line(tmp / "rec.log", "recorder: writing", 30)
+    procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py")], env, tmp / "stand.log"))
+    procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
+                        "-p", "map_n_y:=4"], env, tmp / "acoustics.log"))
+    assert wait_for_line(tmp / "acoustics.log", "waiting for /rotor/info", 60), (tmp / "acoustics.log").read_text()
+    time.sleep(2.0)
+    rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
+                   "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0"],
+                  env, tmp / "rotor.log")
+    rotor.wait(timeout=300)
+    assert rotor.returncode == 0, (tmp / "rotor.log").read_text()
+    wait_for_line(tmp / "acoustics.log", "revolution 2 ", 120)
+    time.sleep(2.0)
+    for p in reversed(procs):
+        stop(p)
+    return bag
+
+
+def _messages(bag, topic):
+    from bvi_cli.convert import arrays
+    from bvi_cli.recorder import read_bag
+    return [arrays(m) for t, _, m in read_bag(bag, {topic})]
+
+
+def test_blade_state_equals_solve_rotor(bag):
+    from bvi_rotor_sim.case import load_case
+    from bvi_rotor_sim.inflow import UniformInflow
+    from bvi_rotor_sim.solver import solve_rotor
+    msgs = _messages(bag, "/rotor/blade_state")
+    assert [m["revolution"] for m in msgs] == [0, 1, 2]
+    case = load_case(COARSE)
+    sol = solve_rotor(case, model="torsion_only", inflow=UniformInflow(case))
+    m = msgs[0]
+    assert m["model"] == "torsion_only" and m["control_step"] == 0
+    for name in ("azimuth_rad", "radius_m", "cn_m2", "torsion_rad", "flap_m", "lag_m", "torsion_modal", "hub_loads",
+                 "trim_controls_rad"):
+        np.testing.assert_allclose(m[name], np.asarray(getattr(sol, name)), rtol=1e-9, atol=1e-12, err_msg=name)
+    assert m["thrust_n"] == pytest.approx(sol.thrust_n, rel=1e-9)
+    info = _messages(bag, "/rotor/info")[0]
+    assert info["n_blades"] == case.n_blades and info["omega_rad_s"] == case.omega_rad_s
+    np.testing.assert_allclose(info["freestream_velocity_m_s"], case.freestream_velocity_m_s)
+    period = 2 * np.pi / case.omega_rad_s
+    assert [m["stamp_s"] for m in msgs] == pytest.approx([0.0, period, 2 * period], abs=1e-8)
+
+
+def test_acoustics_outputs_equal_the_core(bag):
+    from bvi_acoustics import f1a, observers, spectra
+    from bvi_acoustics.source import AcousticSource
+    surf = _messages(bag, "/rotor/surface_pressure")[0]
+    info = _messages(bag, "/rotor/info")[0]
+    src = AcousticSource.from_arrays(**surf, n_blades=info["n_blades"], omega_rad_s=info["omega_rad_s"],
+                                     freestream_velocity_m_s=info["freestream_velocity_m_s"],
+                                     speed_of_sound_m_s=info["speed_of_sound_m_s"],
+                                     density_kg_m3=info["density_kg_m3"])
+    mics = observers.load_microphones()
+    sig = f1a.compute_pressure(src, mics.position_m)
+    harmonics, spl = spectra.bpf_harmonics(sig, src.n_blades)
+    h = [m for m in _messages(bag, "/acoustics/bpf_harmonics") if m["revolution"] == surf["revolution"]][0]
+    assert h["names"] == mics.names and h["names"][0] == "controller_mic"
+    np.testing.assert_array_equal(h["harmonics"], harmonics)
+    np.testing.assert_allclose(h["spl_db"], spl, rtol=1e-9)
+    np.testing.assert_allclose(h["bvispl_db"], spectra.bvispl_db(spl, harmonics), rtol=1e-9)
+    np.testing.assert_allclose(h["oaspl_db"], spectra.oaspl_db(spl, harmonics), rtol=1e-9)
+    s = [m for m in _messages(bag, "/acoustics/mic_signals") if m["revolution"] == surf["revolution"]][0]
+    np.testing.assert_allclose(s["loading_pa"], sig.loading_pa, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(s["thickness_pa"], sig.thickness_pa, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(s["position_m"], mics.position_m)
+    nm = _messages(bag, "/acoustics/noise_map")[0]
+    plane = observers.load_plane(freestream_velocity_m_s=info["freestream_velocity_m_s"])
+    plane.x_m, plane.y_m = np.linspace(plane.x_m[0], plane.x_m[-1], 5), np.linspace(plane.y_m[0], plane.y_m[-1], 4)
+    np.testing.assert_allclose(nm["x_m"], plane.x_m)
+    psig = f1a.compute_pressure(src, plane.points_m())
+    ph, pspl = spectra.bpf_harmonics(psig, src.n_blades)
+    np.testing.assert_allclose(nm["oaspl_db"], spectra.oaspl_db(pspl, ph).reshape(4, 5), rtol=1e-9)
