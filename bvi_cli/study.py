@@ -202,6 +202,11 @@ def main(argv) -> int:
                 result = run_stage(cfg, stage, bag, controller_file, watcher, env)
             except SystemExit as exc:  # SIGTERM: the launches are stopped; report what the other stages have
                 _log(f"stage {stage.name}: interrupted ({exc}) after {time.perf_counter() - t0:.0f} s")
+                stamps[stage.name] = {"outcome": f"interrupted after {time.perf_counter() - t0:.0f} s",
+                                      "wall_s": time.perf_counter() - t0, "stage": stage.__dict__, "hash": digest,
+                                      "code_version": code, "commands": []}
+                if bag.is_dir():
+                    (bag / STAMP).write_text(json.dumps(stamps[stage.name], indent=1, default=str))
                 failed.append(stage.name)
                 break
             result.update(hash=digest, stage=stage.__dict__, wall_s=time.perf_counter() - t0, code_version=code,

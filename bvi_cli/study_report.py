@@ -252,6 +252,9 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
             problems.append(f"stage {stage.name}: not run")
             continue
         st["bag"] = str(cfg.bag_root / stage.name)
+        if st.get("outcome") != "finished":
+            problems.append(f"stage {stage.name}: {st.get('outcome')} (not analysed)")
+            continue
         try:
             a = analyse_bag(st["bag"])
         except Exception as exc:  # the report says which bag could not be analysed and why
@@ -290,7 +293,9 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
                 numbers[name]["identification"] = q
                 lines += _identification_lines(FIGS[name][4], q)
     total = sum(float(s.get("wall_s", 0.0)) for s in stamps.values())
-    rows.append(_row("total wall time of the stages (issue target)", PAPER["total_wall_s"], total, "s",
+    complete = all(stamps.get(st.name, {}).get("outcome") == "finished" for st in cfg.stages)
+    rows.append(_row("total wall time of the stages (issue target)" + ("" if complete else
+                     ": INCOMPLETE, not all stages finished"), PAPER["total_wall_s"], total, "s",
                      "study_stage.json of each bag", 0, "", limit=True))
     lines = ["## Findings (derived from the numbers)", ""] + _findings(analyses, numbers) + [""] + lines
     md = _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, run_wall_s)
