@@ -44,7 +44,7 @@ def loop(tmp_path_factory):
     launcher = start([sys.executable, str(ROOT / "bvi.py"), "run", "--config",
                       str(ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml"), "--inflow", "uniform",
                       "--plant", "synthetic", "--max-steps", "1000", "--bag", str(bag), "--timeout-s", "400",
-                      "--keep-going", "--no-cache"], env, tmp / "launch.log")
+                      "--keep-going", "--no-cache", "--verbose"], env, tmp / "launch.log")
     result = {"tmp": tmp, "bag": bag}
     try:
         assert wait_for_line(tmp / "launch.log", "started controller", 60), (tmp / "launch.log").read_text()
@@ -116,3 +116,34 @@ def test_view_saves_a_verified_rrd(loop):
     verify = subprocess.run([str(ROOT / ".venv/bin/rerun"), "rrd", "verify", str(rrd)], capture_output=True,
                             text=True, timeout=120)
     assert verify.returncode == 0, verify.stdout + verify.stderr
+
+
+def test_controller_node_commands_equal_the_core(loop):
+    """Re-run the controller core on the z the node measured (from /atr/status): the same u and
+    torques as the recorded /atr/torque_command messages."""
+    import numpy as np
+
+    from bvi_atr_controller.config import load_config, make_controller
+    from bvi_atr_controller.database import Database
+    from bvi_atr_controller.driver import build_plant
+    from bvi_atr_controller.identification import identify
+    from bvi_cli.convert import arrays
+    from bvi_cli.recorder import read_bag
+    cfg = load_config(None, {"plant.model": "torsion_only"})
+    _, key, inverse = build_plant("synthetic", cfg)
+    # the path the node logged (the cores' code digest in the key may change while tests run)
+    stem = re.search(r"identification database saved to (\S+) ", loop["launch_log"]).group(1)
+    db = Database.load(stem)
+    assert db.plant_key.startswith(key + "@code-")
+    ctrl = make_controller(cfg, identify(db, cfg.degree), inverse)
+    steps = [arrays(m) for t, _, m in read_bag(loop["bag"], {"/atr/status"})]
+    steps = [s for s in steps if s["state"] not in ("identifying", "settling", "finished")]
+    commands = {c["control_step"]: c for c in (arrays(m) for _, _, m in read_bag(loop["bag"], {"/atr/torque_command"}))}
+    assert len(steps) >= 2
+    for s in steps:
+        r = ctrl.step(s["z_db"])
+        assert r.control_step == s["control_step"]
+        np.testing.assert_allclose(r.u_rad, s["u_rad"], rtol=1e-12, atol=1e-15)
+        if r.control_step in commands:
+            np.testing.assert_allclose(commands[r.control_step]["u_rad"], r.u_rad, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(commands[r.control_step]["torque_nm"], r.torque_nm, rtol=1e-12, atol=1e-12)
