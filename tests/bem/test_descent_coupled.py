@@ -46,9 +46,9 @@ def test_bvi_events_both_sides(coupled):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="coarse coupled run: mean Cn M^2 at 0.87 R measured 0.053 (Greenberg), "
-                          "0.074 (BEM pressure, 0.905 R); the issue expects about 0.09", strict=False)
 def test_mean_cn_m2_order_009(coupled):
+    """Issue: mean Cn M^2 at 0.87 R 'of the order of 0.09'; taken as within 30 %.
+    Measured (coarse): 0.090 (Greenberg with the BEM inflow); BEM pressure at 0.905 R: 0.064."""
     case, sol, _, _ = coupled
     k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
     assert sol.cn_m2[:, k].mean() == pytest.approx(0.09, rel=0.3)

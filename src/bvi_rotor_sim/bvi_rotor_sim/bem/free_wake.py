@@ -98,7 +98,7 @@ class FreeWakeInflow(InflowModel):
             if max(dmu, dx) < st.tolerance and it > 0:
                 self.converged = True
                 break
-        new = _resample_to(self._section_inflow(), geom.psi_rad, self._psi_out)
+        new = _resample_to(self._strip_inflow_at_sections(), geom.psi_rad, self._psi_out)
         self._inflow = new
         self._r = np.asarray(kinematics.r_m, float)
         if old is None or old.shape != new.shape:
@@ -220,6 +220,22 @@ class FreeWakeInflow(InflowModel):
             vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):
                 out[s] = vel[k]
+        return out
+
+    def _strip_inflow_at_sections(self):
+        """Inflow at the strip control points (mid-strip quarter chord), linear in r to the
+        kinematics stations (constant beyond the end strips).
+
+        Choice: control points between the trailed legs, as in a vortex-lattice lifting line; a
+        station near a leg (a span node) would see that discrete leg's core, not the sheet.
+        """
+        g = self.geometry
+        qc = g.quarter_chord_m
+        u = self._section_inflow(0.5 * (qc[:, 1:] + qc[:, :-1]))
+        r_mid = 0.5 * (g.r_nodes_m[1:] + g.r_nodes_m[:-1])
+        out = np.empty((u.shape[0], g.section_r_m.size, 3))
+        for k in range(3):
+            out[..., k] = np.array([np.interp(g.section_r_m, r_mid, row) for row in u[..., k]])
         return out
 
     def lifting_line_loads(self):
