@@ -142,7 +142,8 @@ def launch(args, case_file: Path, quick: bool) -> int:
                                                    env, on_line)
         if "rotor" in nodes:
             children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
-                                                            {**common, "model": args.model, "inflow": args.inflow}),
+                                                            {**common, "model": args.model, "inflow": args.inflow,
+                                                             "wait_for_subscribers": 2 if bag else 1}),
                                   env, on_line)
         if "acoustics" in nodes:
             acoustic = {}

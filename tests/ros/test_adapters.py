@@ -34,7 +34,8 @@ def bag(tmp_path_factory, request):
     assert wait_for_line(tmp / "acoustics.log", "waiting for /rotor/info", 60), (tmp / "acoustics.log").read_text()
     time.sleep(2.0)
     rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
-                   "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0"],
+                   "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
+                   "-p", "wait_for_subscribers:=2"],
                   env, tmp / "rotor.log")
     rotor.wait(timeout=300)
     assert rotor.returncode == 0, (tmp / "rotor.log").read_text()

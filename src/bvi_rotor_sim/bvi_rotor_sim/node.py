@@ -27,6 +27,9 @@ PARAMETERS = [
     ("inflow", "free_wake", "wake model; free_wake (the BEM) gives the surface pressure",
      ("free_wake", "uniform", "drees")),
     ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
+    ("wait_for_subscribers", 0, "before revolution 0, wait for this many /rotor/blade_state subscribers "
+     "(e.g. the recorder)", (0, 1000)),
+    ("wait_for_subscribers_s", 30.0, "at most this long (s)", (0.0, 3600.0)),
     ("surface_every", 10, "surface pressure on the first revolution of each new solution and every k-th one",
      (1, 1_000_000)),
 ]
@@ -157,6 +160,10 @@ class RotorSimNode:
         spin(0.0)
         self.solution, wall = self._solve(None)
         self.baseline = self.solution
+        end = time.monotonic() + self.p["wait_for_subscribers_s"]
+        while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \
+                and time.monotonic() < end:
+            spin(0.05)
         while not stop.is_set() and rclpy.ok():
             spin(0.0)
             if self.pending is not None and self.pending.control_step != self.step:

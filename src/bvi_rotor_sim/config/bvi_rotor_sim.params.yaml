@@ -7,4 +7,6 @@ bvi_rotor_sim:
     max_revolutions: 0            # 0 = run until stopped
     inflow: free_wake             # free_wake (BEM, gives the surface pressure) | uniform | drees
     publish_surface: true
+    wait_for_subscribers: 0       # before revolution 0, wait for this many /rotor/blade_state subscribers
+    wait_for_subscribers_s: 30.0
     surface_every: 10             # surface pressure on the first revolution of a new solution and every k-th
