@@ -16,9 +16,15 @@ from pathlib import Path
 import yaml
 
 from .processes import ROOT
-from .study_config import FULL_CONFIG, QUICK_CONFIG, StudyConfigError, code_version, load_study, stage_hash
+from .study_config import (FULL_CONFIG, QUICK_CONFIG, StudyConfigError, apply_overrides, case_text, code_version,
+                           load_study, stage_hash)
 
 STAMP = "study_stage.json"
+
+
+def _rel(p) -> str:
+    p = Path(p)
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
 
 
 def _log(text: str):
@@ -28,18 +34,8 @@ def _log(text: str):
 def controller_yaml(cfg) -> str:
     """The package's controller config with the study's dotted overrides applied (YAML text)."""
     from bvi_atr_controller.config import DEFAULT_CONFIG
-    d = yaml.safe_load(DEFAULT_CONFIG.read_text())
-    for dotted, value in cfg.controller_overrides.items():
-        node = d
-        *parents, leaf = str(dotted).split(".")
-        for p in parents:
-            if not isinstance(node.get(p), dict):
-                raise StudyConfigError(f"{cfg.path}: controller_overrides key {dotted!r}: '{p}' is not a section "
-                                       f"of {DEFAULT_CONFIG}")
-            node = node[p]
-        if leaf not in node:
-            raise StudyConfigError(f"{cfg.path}: controller_overrides key {dotted!r}: no such key in {DEFAULT_CONFIG}")
-        node[leaf] = value
+    d = apply_overrides(yaml.safe_load(DEFAULT_CONFIG.read_text()), cfg.controller_overrides, str(cfg.path),
+                        f"controller_overrides (on {DEFAULT_CONFIG})")
     return yaml.safe_dump(d, sort_keys=False)
 
 
@@ -147,6 +143,7 @@ def main(argv) -> int:
         for name in a.stage:
             cfg.stage(name)
         ctrl_text = controller_yaml(cfg)
+        run_case_text = case_text(cfg)
     except StudyConfigError as exc:
         print(f"study: {exc}", file=sys.stderr)
         return 2
@@ -158,17 +155,20 @@ def main(argv) -> int:
     cfg.bag_root.mkdir(parents=True, exist_ok=True)
     controller_file = cfg.bag_root / "controller.yaml"
     controller_file.write_text(ctrl_text)
+    if cfg.case_overrides:  # the stages run this generated case (the report names both files)
+        cfg.source_case = cfg.case
+        cfg.case = cfg.bag_root / f"case_{cfg.source_case.stem}.yaml"
+        cfg.case.write_text(run_case_text)
     code = code_version()
-    _log(f"config {cfg.path.relative_to(ROOT) if cfg.path.is_relative_to(ROOT) else cfg.path}, case "
-         f"{cfg.case.relative_to(ROOT)}, bags {cfg.bag_root}, report {out}, code version {code}")
+    _log(f"config {_rel(cfg.path)}, case {_rel(cfg.case)}, bags {cfg.bag_root}, report {out}, code version {code}")
     t_study = time.perf_counter()
-    case_rel = str(cfg.case.relative_to(ROOT))
+    case_rel = _rel(cfg.case)
     stamps, failed = {}, []
     watcher = env = None
     try:
         for stage in cfg.stages:
             bag = cfg.bag_root / stage.name
-            digest = stage_hash(cfg, stage, ctrl_text, code)
+            digest = stage_hash(cfg, stage, ctrl_text, code, run_case_text)
             stamp = read_stamp(bag)
             finished = bool(stamp) and stamp.get("outcome") == "finished" and stage.name not in a.stage
             same = finished and (stamp.get("hash") == digest or (
@@ -211,7 +211,7 @@ def main(argv) -> int:
                 break
             result.update(hash=digest, stage=stage.__dict__, wall_s=time.perf_counter() - t0, code_version=code,
                           finished_utc=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
-                          case=str(cfg.case.relative_to(ROOT)))
+                          case=case_rel)
             if bag.is_dir():
                 (bag / STAMP).write_text(json.dumps(result, indent=1, default=str))
             _log(f"stage {stage.name}: {result['outcome']} in {result['wall_s']:.0f} s")

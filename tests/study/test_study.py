@@ -50,12 +50,28 @@ def test_missing_case_file_is_named(tmp_path):
 def test_stage_hash_follows_every_input():
     cfg = load_study(QUICK_CONFIG)
     s = cfg.stage("control_full")
-    h = stage_hash(cfg, s, "a: 1", "code1")
-    assert h == stage_hash(cfg, s, "a: 1", "code1")
-    assert h != stage_hash(cfg, s, "a: 2", "code1")
-    assert h != stage_hash(cfg, s, "a: 1", "code2")
+    h = stage_hash(cfg, s, "a: 1", "code1", "case: 1")
+    assert h == stage_hash(cfg, s, "a: 1", "code1", "case: 1")
+    assert h != stage_hash(cfg, s, "a: 2", "code1", "case: 1")
+    assert h != stage_hash(cfg, s, "a: 1", "code2", "case: 1")
+    assert h != stage_hash(cfg, s, "a: 1", "code1", "case: 2")
     s.max_steps += 1
-    assert h != stage_hash(cfg, s, "a: 1", "code1")
+    assert h != stage_hash(cfg, s, "a: 1", "code1", "case: 1")
+
+
+def test_case_overrides_generate_a_valid_case(tmp_path):
+    import yaml
+    from bvi_cli.study_config import case_text
+    cfg = load_study(QUICK_CONFIG)
+    cfg.case_overrides = {"solver.inflow_tolerance": 0.02, "solver.max_inflow_iterations": 6}
+    d = yaml.safe_load(case_text(cfg))
+    assert d["solver"]["inflow_tolerance"] == 0.02 and d["solver"]["max_inflow_iterations"] == 6
+    cfg.case_overrides = {"solver.max_inflow_iterations": 0}  # out of the case loader's range
+    with pytest.raises(StudyConfigError, match="max_inflow_iterations"):
+        case_text(cfg)
+    cfg.case_overrides = {"solver.colour": 1}
+    with pytest.raises(StudyConfigError, match="solver.colour"):
+        case_text(cfg)
 
 
 def test_controller_overrides_applied_and_unknown_key_refused(tmp_path):
