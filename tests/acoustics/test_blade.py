@@ -9,7 +9,7 @@ from bvi_acoustics.source import AcousticSource
 from bvi_acoustics.spectra import bpf_spectrum
 from bvi_acoustics.synthetic import synthetic_source
 
-from f1_reference import formulation1, rotating_points
+from tests.acoustics.f1_reference import formulation1, rotating_points
 
 # coarse source/observer grids on purpose here: the BVISPL-resolution warning is expected
 pytestmark = pytest.mark.filterwarnings("ignore:acoustics resolves BPF harmonics")

@@ -8,7 +8,7 @@ import pytest
 from bvi_acoustics.f1a import compute_pressure
 from bvi_acoustics.source import AcousticSource
 
-from f1_reference import formulation1, formulation1_moving_air, rotating_points
+from tests.acoustics.f1_reference import formulation1, formulation1_moving_air, rotating_points
 
 # coarse source/observer grids on purpose here: the BVISPL-resolution warning is expected
 pytestmark = pytest.mark.filterwarnings("ignore:acoustics resolves BPF harmonics")

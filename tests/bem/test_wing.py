@@ -6,7 +6,7 @@ from bvi_rotor_sim.bem.mesh import blade_nodes, cap_quads, section_coordinates
 from bvi_rotor_sim.bem.morino import MorinoSolver
 from bvi_rotor_sim.bem.panels import PanelSet, grid_quads
 from bvi_rotor_sim.bem.pressure import bernoulli_pressure, surface_gradient
-from panel2d import hess_smith
+from tests.bem.panel2d import hess_smith
 
 CHORD, AR, NC, NS = 1.0, 8.0, 15, 21
 
