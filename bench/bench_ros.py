@@ -1,5 +1,5 @@
 """ROS transport benchmark: latency and throughput of /rotor/surface_pressure and /atr/torque_command
-between two processes (Fast DDS, UDPv4 as in CI), serialisation cost, the ROS share of a control
+between two processes (Fast DDS, UDPv4 as in CI, and the default shared memory + UDP), serialisation cost, the ROS share of a control
 step, and identification database generation with 1 vs 2 EvaluateControl workers.
 
     python3 bvi.py bench            (all areas)     or    python bench/bench_ros.py [--quick]   (inside the env)
@@ -90,11 +90,11 @@ def _child(role, key, n, period_s):
     rclpy.shutdown()
 
 
-def _pair(key, n, period_s):
+def _pair(key, n, period_s, transports="UDPv4"):
     env = dict(os.environ)
     env.setdefault("ROS_DOMAIN_ID", str(60 + os.getpid() % 30))
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+    env["FASTDDS_BUILTIN_TRANSPORTS"] = transports
     me = [sys.executable, str(Path(__file__).resolve())]
     sub = subprocess.Popen(me + ["--child", "sub", key, str(n), "0"], env=env, stdout=subprocess.PIPE, text=True)
     assert sub.stdout.readline().strip() == "ready"
@@ -189,6 +189,10 @@ def run(quick: bool = True) -> list:
         s_bytes, ser, des = _serialisation(key, 5 if quick else 20)
         rows.append(dict(name=f"serialise / deserialise {key}", value=ser + des, unit="ms",
                          note=f"serialize {ser:.3f} ms + deserialize {des:.3f} ms (rclpy, in process)"))
+    size, _, lat = _pair("surface_pressure_default", n_big, 0.2, "DEFAULT")
+    rows.append(dict(name="latency surface_pressure_default, shared memory + UDP, median", value=float(np.median(lat)),
+                     unit="ms", note=f"FASTDDS_BUILTIN_TRANSPORTS=DEFAULT (the rows above: UDPv4 only, as in CI); "
+                                     f"p99 {np.percentile(lat, 99):.1f} ms"))
     for key in ("surface_pressure_default", "torque_command"):
         n = 30 if key.startswith("surface") else 2000
         size, t_ns, lat = _pair(key, n, 0.0)
