@@ -162,10 +162,8 @@ class RunLogger:
         """The final revolution through its azimuth steps (call once at the end of a bag)."""
         if not self.surface_steps:
             return
-        d = self.surface_steps[max(self.surface_steps)]
-        self.first_surface = None
-        self.p_range = self.p_range
         import rerun as rr
+        d = self.surface_steps[max(self.surface_steps)]
         n_psi, centroid, pressure = d["n_azimuth"], d["panel_centroid_m"], d["pressure_pa"]
         tris = _triangles(_grid_order(centroid[0], d["n_chordwise"], d["n_spanwise"]))
         n_b = self.info["n_blades"] if self.info else 4

@@ -12,7 +12,7 @@ import numpy as np
 
 from bvi_acoustics import f1a, observers, spectra
 from bvi_acoustics.source import AcousticSource
-from bvi_cli.convert import arrays, fill, message_class, stamp, topic_qos
+from bvi_cli.convert import fill, message_class, stamp, topic_qos
 from bvi_cli.processes import declare, interruptible, node_main
 
 PARAMETERS = [
