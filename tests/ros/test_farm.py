@@ -14,8 +14,8 @@ from tests.ros.helpers import ROOT, start, stop, wait_for_line
 pytestmark = [requires_ros, pytest.mark.ros]
 
 
-def _worker(tmp_path, env, name, module="bvi_atr_controller.worker_node"):
-    argv = [sys.executable, "-m", module] if "." in module and not module.endswith(".py") else [sys.executable, module]
+def _worker(tmp_path, env, name, module="bvi_atr_controller.worker_node", mode=None):
+    argv = [sys.executable, "-m", module] if not module.endswith(".py") else [sys.executable, module, mode]
     argv += ["--ros-args", "-r", f"__node:=bvi_worker_{name}", "-p", f"worker_name:={name}", "-p", "plant:=synthetic"]
     log = tmp_path / f"{name}.log"
     proc = start(argv, env, log)
@@ -52,8 +52,9 @@ def test_two_workers_equal_serial(tmp_path, ros_env):
     assert _same(tmp_path / "farmed", tmp_path / "serial")
 
 
-def test_vanished_worker_case_is_retried(tmp_path, ros_env):
-    vanishing, vlog = _worker(tmp_path, ros_env, "v1", str(ROOT / "tests/ros/vanishing_worker.py"))
+@pytest.mark.parametrize("mode", ["leave", "kill"])
+def test_vanished_worker_case_is_retried(tmp_path, ros_env, mode):
+    vanishing, vlog = _worker(tmp_path, ros_env, "v1", str(ROOT / "tests/ros/vanishing_worker.py"), mode)
     steady, _ = _worker(tmp_path, ros_env, "w1")
     try:
         farmed = _farm(tmp_path, ros_env, tmp_path / "farmed", ["--min-workers", "2"])
@@ -61,7 +62,7 @@ def test_vanished_worker_case_is_retried(tmp_path, ros_env):
         stop(steady)
         stop(vanishing)
     assert farmed.returncode == 0, farmed.stdout + farmed.stderr
-    assert "vanishing during case" in vlog.read_text()
+    assert f"vanishing ({mode}) during case" in vlog.read_text()
     assert "vanished during case" in farmed.stdout and "retrying it elsewhere" in farmed.stdout
     serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
     assert _same(tmp_path / "farmed", tmp_path / "serial")
