@@ -25,9 +25,7 @@ def coupled():
     from bvi_rotor_sim.solver import solve_rotor
 
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml")
-    # Coupling tolerance on the RMS change of the free-wake inflow (the case's 1e-4 is for the
-    # smooth momentum/Drees models); 6 passes.
-    case = case.replace(inflow_tolerance=2e-2, max_inflow_iterations=6)
+    assert case.bem_coupling_tolerance == 2e-2  # the case's free-wake coupling tolerance, used by solve_rotor
     fw = FreeWakeInflow.from_case(case, BemSettings.coarse(n_azimuth=case.n_azimuth, max_iterations=8))
     sol = solve_rotor(case, inflow=fw)
     rb, _, cnb = sectional_loads(sol.surface, fw.geometry, fw.rotor)

@@ -22,6 +22,7 @@ def test_default_case_matches_design_table():
     assert (c.density_kg_m3, c.speed_of_sound_m_s, c.thrust_target_n) == (1.2055, 341.7, 3300.0)
     assert (c.bem_n_chordwise, c.bem_n_spanwise, c.n_azimuth, c.bem_n_wake_spirals) == (15, 18, 180, 2)
     assert c.actuator_radius_m == pytest.approx((0.75 * 2.0, 0.90 * 2.0))
+    assert c.inflow_tolerance == 1e-4 and c.bem_coupling_tolerance == 2e-2  # free wake: its own tolerance
     assert c.tip_mach == pytest.approx(0.6387, abs=1e-3)
     assert c.flight_speed_m_s == pytest.approx(32.9, abs=0.05)
     assert "190.12" in DEFAULT_CASE.read_text() and "typo" in DEFAULT_CASE.read_text()
@@ -42,6 +43,8 @@ def test_coarse_case_is_coarse():
     (lambda d: d["discretisation"].__setitem__("n_azimuth", 182), "discretisation.n_azimuth"),
     (lambda d: d["rotor"].__setitem__("chrod_m", 0.1), "rotor.chrod_m"),
     (lambda d: d["actuators"].__setitem__("radius_m", [1.5, 2.5]), "actuators.radius_m[1]"),
+    (lambda d: d["bem"].__setitem__("coupling_tolerance", 0.5), "bem.coupling_tolerance"),
+    (lambda d: d["bem"].pop("coupling_tolerance"), "bem.coupling_tolerance"),
 ])
 def test_bad_values_name_file_and_key(tmp_path, mutate, key):
     path = _write(tmp_path, mutate)

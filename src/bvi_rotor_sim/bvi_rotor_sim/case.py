@@ -68,6 +68,7 @@ _SPEC = [
     ("bem.n_spanwise", "bem_n_spanwise", "int", 2, 400),
     ("bem.n_wake_spirals", "bem_n_wake_spirals", "float", 0.1, 20.0),
     ("bem.vortex_core_radius_m", "bem_vortex_core_radius_m", "float", 1e-6, INF),
+    ("bem.coupling_tolerance", "bem_coupling_tolerance", "float", 1e-6, 0.2),
 ]
 
 
@@ -122,6 +123,7 @@ class RotorCase:
     bem_n_spanwise: int
     bem_n_wake_spirals: float
     bem_vortex_core_radius_m: float
+    bem_coupling_tolerance: float  # replaces inflow_tolerance when the inflow is the free-wake BEM
     source: str = "<memory>"
 
     def replace(self, **changes) -> "RotorCase":

@@ -2,7 +2,7 @@
 
 Loop: [trim Newton on the controls <- periodic response (harmonic balance + Newton)] with the
 induced velocity fixed, then inflow.update(kinematics), until the inflow change is below
-case.inflow_tolerance. model="full": Eq. (1); model="torsion_only": Eq. (2).
+case.inflow_tolerance (case.bem_coupling_tolerance for the free-wake inflow). model="full": Eq. (1); model="torsion_only": Eq. (2).
 """
 import time
 from dataclasses import dataclass, field
@@ -158,6 +158,8 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     if inflow is None:
         inflow = UniformInflow(case)
     prob.blade.set_inflow(inflow.induced_velocity_m_s())
+    # The inflow model names the case field holding its coupling tolerance (free wake: bem_coupling_tolerance).
+    inflow_tol = float(getattr(case, getattr(inflow, "coupling_tolerance_field", "inflow_tolerance")))
     inflow_history, trim_history = [], []
     trim_ok = True
     controls = np.array(controls, dtype=float)
@@ -180,11 +182,11 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         change = float(inflow.update(kin))
         inflow_history.append(change)
         prob.blade.set_inflow(inflow.induced_velocity_m_s())
-        if change < case.inflow_tolerance:
+        if change < inflow_tol:
             break
     mean = hub.mean(0)
     trim_res = np.array([mean[2] - case.thrust_target_n, mean[3], mean[4]])
-    inflow_ok = inflow_history[-1] < case.inflow_tolerance
+    inflow_ok = inflow_history[-1] < inflow_tol
     surface = inflow.surface_pressure(kin) if hasattr(inflow, "surface_pressure") else None
     loads = out["loads"]
     d = prob.blade.st.dofs
@@ -199,7 +201,7 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
                         f"{case.trim_thrust_tolerance_n} N, {case.trim_moment_tolerance_nm} N m)")
     if not inflow_ok:
         problems.append(f"inflow coupling: relative change history {inflow_history} "
-                        f"(tolerance {case.inflow_tolerance})")
+                        f"(tolerance {inflow_tol})")
     tip_shape = prob.blade.st.torsion_shape_at_radius([case.radius_m])[:, 0]
     return RotorSolution(
         model=model, azimuth_rad=prob.blade.psi.copy(), radius_m=prob.blade.r_a.copy(), cn_m2=loads.cn_m2,

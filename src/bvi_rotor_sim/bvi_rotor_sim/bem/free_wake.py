@@ -35,6 +35,9 @@ def settings_from_case(case, **overrides):
 class FreeWakeInflow(InflowModel):
     """Free-wake BEM inflow; also gives the blade surface pressure (SurfacePressureData)."""
 
+    # solve_rotor's coupling tolerance: the case's bem.coupling_tolerance, not solver.inflow_tolerance.
+    coupling_tolerance_field = "bem_coupling_tolerance"
+
     def __init__(self, rotor: BemRotor, settings: BemSettings = None, psi_rad=None, r_m=None,
                  thrust_n=0.0, progress=None):
         self.rotor = rotor
