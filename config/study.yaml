@@ -2,13 +2,7 @@
 # Every stage is one (or two) `bvi.py run` launches: nodes in processes, recorded to <bag_root>/<stage>.
 case: src/bvi_rotor_sim/config/hart2_default.yaml
 bag_root: bags/study
-# Choice: coupling of the free-wake BEM with the trim/aeroelastic loop to 2 % RMS change of the induced
-# field in at most 6 passes (as tests/bem/test_descent_coupled.py): the case's 1e-4 is meant for the smooth
-# momentum/Drees inflows (measured: one coarse full-model solve with it had not finished after 18 min on the
-# shared 2 cores). The stages run the case generated under <bag_root>/ (its header names the source).
-case_overrides:
-  solver.inflow_tolerance: 2.0e-2
-  solver.max_inflow_iterations: 6
+case_overrides: {}               # dotted keys of the case YAML (a generated case under <bag_root>/ is then run)
 workers: 2                       # identification worker processes
 controller_overrides: {}         # dotted keys of the controller YAML, for every closed-loop stage
 stages:
