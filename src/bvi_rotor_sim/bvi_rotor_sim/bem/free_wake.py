@@ -45,6 +45,7 @@ class FreeWakeInflow(InflowModel):
         self.settings.validate(rotor.n_blades)
         self.progress = progress
         self.core_m = self.settings.core_radius_chords * rotor.chord_m
+        self.blade_core_m = max(self.core_m, self.settings.blade_core_chords * rotor.chord_m)
         spacing = rotor.radius_m * 2 * np.pi / self.settings.n_azimuth  # tip markers along age
         self.sheet_core_m = max(self.core_m, self.settings.sheet_core_factor * spacing)
         self.wake = None
@@ -150,7 +151,7 @@ class FreeWakeInflow(InflowModel):
             self._systems = [self._bem_system(i) for i in range(n // nb)]
         for sysm in self._systems:
             steps = sysm["steps"]
-            far = self._lattices([w.lattice(s, first_ring=1) for s in steps], self.core_m)
+            far = self._lattices([w.lattice(s, first_ring=1) for s in steps], self.blade_core_m)
             u_i = far.velocity(sysm["centroid"])
             sigma = ((sysm["v_b"] - rotor.v_inf - u_i) * sysm["normal"]).sum(1)
             phi = sysm["solver"].solve(sigma)
@@ -218,7 +219,7 @@ class FreeWakeInflow(InflowModel):
         out = np.zeros(targets.shape)
         for i in range(n // nb):
             steps = self._instant(i)
-            segs = self._lattices([w.lattice(s, row0=g.quarter_chord_m[s]) for s in steps], self.core_m)
+            segs = self._lattices([w.lattice(s, row0=g.quarter_chord_m[s]) for s in steps], self.blade_core_m)
             tgt = np.stack([targets[s] for s in steps])
             vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):

@@ -20,6 +20,12 @@ class BemSettings:
     # physical core: a discrete vortex sheet needs a desingularisation of the order of its spacing
     # (Krasny's delta), or it turns chaotic. Blade boundary condition and inflow: physical core.
     sheet_core_factor: float = 1.0
+    # Rankine core (chords) of the wake velocity at blade points (BEM boundary condition, section
+    # inflow) where it exceeds the physical core; 0: the physical core. Choice: 0 by default (BVI
+    # miss distances ~0.5 c must stay resolved); hover on the coarse grid needs ~0.5 c (one coarse
+    # wake-panel width), or the previous blade's tip vortex passing ~1 cm from the next blade's
+    # control points makes the Picard iteration oscillate and diverge (tests/bem/test_hover.py).
+    blade_core_chords: float = 0.0
     # Blades in the free-wake velocity: "lifting_line" (bound vortex at the quarter chord, wake
     # attached to it; choice: compact, no spurious surface-doublet velocities at markers passing
     # a blade) or "panels" (surface doublets as vortex rings).
@@ -60,6 +66,7 @@ class BemSettings:
                    f">= 8 and a multiple of n_blades = {n_blades}"),
                   ("n_spirals", self.n_spirals >= 1, ">= 1"),
                   ("core_radius_chords", 0.0 < self.core_radius_chords < 1.0, "in (0, 1)"),
+                  ("blade_core_chords", 0.0 <= self.blade_core_chords < 2.0, "in [0, 2)"),
                   ("sheet_core_factor", 0.0 <= self.sheet_core_factor <= 3.0, "in [0, 3]"),
                   ("max_iterations", self.max_iterations >= 1, ">= 1"),
                   ("bem_sweeps", self.bem_sweeps >= 1, ">= 1"),
