@@ -117,6 +117,8 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
             m = re.search(r"identification database(?:: cached| saved to) (\S+)", line)
             if m:
                 database = m.group(1)
+    if outcome != "finished":  # the launches' last lines say why (case rejected, node died, ...)
+        outcome += ": " + " | ".join(line.strip() for launch in launches for line in launch.lines[-3:])[-600:]
     return {"outcome": outcome, "launch_exit": codes[::-1], "database": database, "commands": [" ".join(l.command_text()) for l in launches],
             "last_command_step": watcher.last_command_step()}
 
