@@ -319,7 +319,7 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
     for stage in cfg.stages:
         s = stamps.get(stage.name)
         if s:
-            head.append(f"| {stage.name} | {s.get('outcome')} | {s.get('wall_s', 0) / 60:.1f} min | "
+            head.append(f"| {stage.name} | {str(s.get('outcome')).replace('|', '/')[:200]} | {s.get('wall_s', 0) / 60:.1f} min | "
                         f"{s.get('finished_utc', '')} | {s.get('code_version', '')} | `{_rel(s.get('bag', ''))}` | "
                         + "<br>".join(f"`{c}`" for c in s.get("commands", [])) + " |")
         else:
