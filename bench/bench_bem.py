@@ -1,4 +1,5 @@
 """BEM / free-wake benchmark: kernel throughput (fast vs textbook, side by side) and solve times."""
+import copy
 import resource
 import statistics
 import sys
@@ -89,16 +90,48 @@ def run(quick: bool = True):
                   note=f"{n1} iterations, converged {ok1} (tolerance {st.tolerance})"),
              dict(name="coarse_free_wake_resolve", value=t_resolve, unit="s",
                   note=f"warm start after +0.2 deg collective: {n2} iterations, converged {ok2}")]
+    rows += _reuse_side_by_side("coarse", BemSettings.coarse(max_iterations=8), 3)
     if not quick:
         st = BemSettings(max_iterations=1)
         fw = FreeWakeInflow(ROTOR, st)
         t0 = time.perf_counter()
         fw.update(_kin(st.n_azimuth))
         t_full = time.perf_counter() - t0
+        h = fw.history[-1]
         rows += [dict(name="default_free_wake_first_iteration", value=t_full, unit="s",
                       note="15+15 x 18, 180 steps, 2 spirals: system build + 3 BEM sweeps + 1 wake relaxation"),
-                 dict(name="default_bem_peak_memory", value=_peak_rss_gib(), unit="GiB", note="peak RSS")]
+                 dict(name="default_first_iteration_factor", value=fw.factor_s, unit="s",
+                      note=f"{fw.n_factorisations} blade systems built + LU-factored"),
+                 dict(name="default_first_iteration_sweeps", value=h["bem_s"] - fw.factor_s, unit="s",
+                      note=f"{st.bem_sweeps} BEM sweeps (far-wake u_I + solves)"),
+                 dict(name="default_first_iteration_wake", value=h["wake_s"], unit="s",
+                      note="marker velocities + relaxation")]
+        rows += _reuse_side_by_side("default", st, 1, fw)
+        rows += [dict(name="default_bem_peak_memory", value=_peak_rss_gib(), unit="GiB", note="peak RSS")]
     return rows
+
+
+def _reuse_side_by_side(label, st, iterations, fw=None):
+    """Re-solve after +0.2 deg collective from the same state: LU reuse vs refactoring."""
+    if fw is None:
+        fw = FreeWakeInflow(ROTOR, st)
+        fw.update(_kin(st.n_azimuth))
+    out, mu = {}, {}
+    for tol in (0.0, st.refactor_tolerance_chords):
+        f = copy.deepcopy(fw)
+        f.settings = st.with_(refactor_tolerance_chords=tol, max_iterations=iterations)
+        t0 = time.perf_counter()
+        f.update(_kin(st.n_azimuth, 4.7))
+        out[tol], mu[tol] = time.perf_counter() - t0, f.wake.mu
+    t_ref, t_new = out[0.0], out[st.refactor_tolerance_chords]
+    d = float(np.sqrt(((mu[0.0] - mu[st.refactor_tolerance_chords]) ** 2).mean() / (mu[0.0] ** 2).mean()))
+    note = f"+0.2 deg collective, {iterations} iterations"
+    return [dict(name=f"{label}_resolve_refactor", value=t_ref, unit="s", note=note + ", LU refactored"),
+            dict(name=f"{label}_resolve_lu_reuse", value=t_new, unit="s",
+                 note=note + f", LU kept (node motion < {st.refactor_tolerance_chords} c)"),
+            dict(name=f"{label}_resolve_lu_reuse_speedup", value=t_ref / t_new, unit="x", note="side by side"),
+            dict(name=f"{label}_resolve_lu_reuse_mu_change", value=d, unit="-",
+                 note="RMS TE-jump difference reuse vs refactor over RMS")]
 
 
 if __name__ == "__main__":

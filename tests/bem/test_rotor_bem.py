@@ -73,3 +73,16 @@ def test_surface_pressure_and_kutta_joukowski(hover_prescribed):
     kj = HOVER.density_kg_m3 * HOVER.omega_rad_s * r * gamma
     mid = slice(2, 6)
     np.testing.assert_allclose(fn.mean(0)[mid], kj[mid], rtol=0.1)
+
+
+def test_lu_factorisations_reused_for_small_blade_motion():
+    """refactor_tolerance_chords (0.01 c): +0.2 deg collective moves the TE 0.0026 c -> LU kept;
+    +3 deg moves it 0.04 c -> refactored."""
+    st = BemSettings.coarse(n_azimuth=36, max_iterations=1, free_wake=False, bem_sweeps=1)
+    fw = FreeWakeInflow(HOVER, st)
+    counts = []
+    for deg in (6.0, 6.2, 9.0):
+        fw.update(_kin(HOVER, 36, collective_rad=np.radians(deg)))
+        counts.append(fw.n_factorisations)
+    per_update = 36 // HOVER.n_blades
+    assert counts == [per_update, per_update, 2 * per_update]

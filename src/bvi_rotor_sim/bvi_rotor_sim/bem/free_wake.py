@@ -52,6 +52,9 @@ class FreeWakeInflow(InflowModel):
         self.geometry = None
         self.phi = None
         self._systems = None
+        self._factored_nodes = None  # blade nodes (all steps) the cached systems were factored with
+        self.n_factorisations = 0
+        self.factor_s = 0.0  # wall time spent building + factoring blade systems
         self.history = []
         self.converged = False
         self._psi = None if psi_rad is None else np.asarray(psi_rad, float)
@@ -79,8 +82,10 @@ class FreeWakeInflow(InflowModel):
                 geom, momentum_inflow_m_s(kinematics.thrust_n, rotor), rotor.radius_m, rotor.omega_rad_s)
         else:
             self.wake.attach(geom)
+        self._reuse_or_drop_systems(geom)
+        if fresh:
+            self._systems = None
         self.geometry = geom
-        self._systems = None
         self._psi_out = np.asarray(kinematics.psi_rad, float)
         old = self._inflow
         self.converged = False
@@ -119,12 +124,29 @@ class FreeWakeInflow(InflowModel):
         g, nb = self.geometry, self.rotor.n_blades
         return [g.blade_step(i, k, nb) for k in range(nb)]
 
+    def _reuse_or_drop_systems(self, geom):
+        """Keep the factorisations if no node moved more than refactor_tolerance_chords; rebuild
+        the right-hand-side geometry (centroids, normals, body velocities) of the new blade."""
+        old = self._factored_nodes
+        tol_m = self.settings.refactor_tolerance_chords * self.rotor.chord_m
+        if (self._systems is None or old is None or old.shape != geom.body.shape
+                or np.abs(geom.body - old).max() > tol_m):
+            self._systems = None
+            return
+        for sysm in self._systems:
+            steps = sysm["steps"]
+            pan = PanelSet(np.concatenate([np.concatenate([geom.body[s], geom.caps[s]]) for s in steps]))
+            sysm["centroid"], sysm["normal"] = pan.centroid, pan.normal
+            sysm["v_b"] = np.concatenate([np.concatenate([geom.body_velocity_m_s[s], geom.cap_velocity_m_s[s]])
+                                          for s in steps])
+
     def _bem_system(self, i):
         """Panels, body velocities and the LU-factored Morino system of instant i (cached).
 
         Choice: the near-wake panel (one step behind the trailing edge) enters the factorised
-        matrix with its geometry at the first sweep after an update(); the free wake moves it
-        little, and refactoring every sweep would cost more than the rest of the sweep.
+        matrix with its geometry when it is factored (first sweep after an update() that moved
+        the blade by more than refactor_tolerance_chords); the free wake moves it little, and
+        refactoring every sweep would cost more than the rest of the sweep.
         """
         g, w, st, nb = self.geometry, self.wake, self.settings, self.rotor.n_blades
         npb = g.n_body + g.caps.shape[1]
@@ -148,7 +170,11 @@ class FreeWakeInflow(InflowModel):
             self.phi = np.zeros((n, npb))
             self.u_far = np.zeros((n, p, 3))
         if self._systems is None:
+            t0 = time.perf_counter()
             self._systems = [self._bem_system(i) for i in range(n // nb)]
+            self._factored_nodes = g.body.copy()
+            self.n_factorisations += len(self._systems)
+            self.factor_s += time.perf_counter() - t0
         for sysm in self._systems:
             steps = sysm["steps"]
             far = self._lattices([w.lattice(s, first_ring=1) for s in steps], self.blade_core_m)

@@ -40,6 +40,11 @@ class BemSettings:
     tolerance: float = 5e-3
     # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age.
     wake_velocity_stride: int = 2
+    # Choice: update() keeps the LU-factored blade systems while no blade node moved more than this
+    # (chords) since they were factored; only the right-hand side (normals, body velocities, far
+    # wake) is rebuilt. The matrix is invariant under rigid blade motion and elastic/control
+    # changes between coupling passes are near-rigid section rotations. 0: refactor every update.
+    refactor_tolerance_chords: float = 0.01
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
     # Biot-Savart of the wake by blocks of block_ages x block_span rings: direct near a target, the
     # block's ring dipole beyond far_field_ratio block radii (0: all direct). Measured on a default
@@ -74,6 +79,7 @@ class BemSettings:
                   ("circulation_relaxation", 0.0 < self.circulation_relaxation <= 1.0, "in (0, 1]"),
                   ("tolerance", self.tolerance > 0.0, "> 0"),
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
+                  ("refactor_tolerance_chords", 0.0 <= self.refactor_tolerance_chords <= 0.1, "in [0, 0.1]"),
                   ("far_factor", self.far_factor >= 2.0, ">= 2"),
                   ("far_field_ratio", self.far_field_ratio == 0 or self.far_field_ratio >= 2.0, "0 or >= 2"),
                   ("block_ages", self.block_ages >= 1, ">= 1"),
