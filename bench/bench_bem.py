@@ -106,8 +106,9 @@ def run(quick: bool = True):
                       note=f"{st.bem_sweeps} BEM sweeps (far-wake u_I + solves)"),
                  dict(name="default_first_iteration_wake", value=h["wake_s"], unit="s",
                       note="marker velocities + relaxation")]
+        rows += [dict(name="default_bem_peak_memory", value=_peak_rss_gib(), unit="GiB",
+                      note="peak RSS after one solver (before the side-by-side copies)")]
         rows += _reuse_side_by_side("default", st, 1, fw)
-        rows += [dict(name="default_bem_peak_memory", value=_peak_rss_gib(), unit="GiB", note="peak RSS")]
     return rows
 
 
