@@ -74,3 +74,32 @@ def test_acoustic_outputs_pick_bpf_6_to_17_at_the_mic():
     h, spl = bpf_harmonics(compute_pressure(src, mic[None, :]), src.n_blades)
     assert np.allclose(z, controller_outputs(spl[0], h), atol=1e-9)
     assert z.shape == (12,) and np.all(np.isfinite(z)) and oaspl > bvispl
+
+
+class CountingInflow:
+    """A stateful inflow stand-in: each solve advances its state, as a relaxing free wake does."""
+
+    def __init__(self):
+        self.passes = 0
+
+
+def test_every_case_warm_starts_from_the_same_baseline_wake():
+    seen = []
+
+    def solve(case, model, torque_nm=None, initial=None, inflow=None):
+        inflow.passes += 1  # the solve mutates the inflow it is given
+        seen.append((torque_nm is None, inflow.passes, inflow))
+        return SimpleNamespace(torsion_modal=np.zeros((90, 2)), surface=None, passes=inflow.passes)
+
+    op = synthetic_torsion_operator(n_psi=90)
+    op.baseline_modal = forward_response(op, np.zeros((2, 90)))
+    plant = RotorPlant(FakeCase(), "torsion_only", mic_position_m=[0.8, -0.5, -1.2], solve=solve,
+                       inflow_fn=lambda case: CountingInflow(), operator_fn=lambda c, s: op,
+                       outputs_fn=lambda sol: (np.full(12, 100.0 + sol.passes), 110.0, 115.0))
+    u = np.deg2rad([0.1, 0, 0, 0, 0, 0, 0, 0])
+    z_first = plant(u)
+    z_again = plant(u)  # after another case: must not see the state the first case left behind
+    np.testing.assert_array_equal(z_first, z_again)
+    assert seen[0][:2] == (True, 1)  # baseline: a fresh inflow, one pass
+    assert [s[1] for s in seen[1:]] == [2, 2]  # each case: a copy of the converged baseline wake, one more pass
+    assert seen[1][2] is not seen[2][2] and seen[0][2] not in (seen[1][2], seen[2][2])  # distinct objects

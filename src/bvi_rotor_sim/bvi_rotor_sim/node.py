@@ -10,6 +10,7 @@ re-solving the same periodic state. /rotor/surface_pressure (MBs) goes out on th
 each new solution and every `surface_every` revolutions (identical data in between would only fill the
 bag). Without a controller it keeps running on the last command.
 """
+import copy
 import sys
 import time
 
@@ -82,6 +83,7 @@ class RotorSimNode:
         self.torque_nm = None
         self.solution = None
         self.baseline = None
+        self.baseline_inflow = None  # converged baseline wake, copied for every command
         self._fresh = False
         self.revolution = 0
         self.period_s = 2 * np.pi / self.case.omega_rad_s
@@ -95,8 +97,10 @@ class RotorSimNode:
         self.node.get_logger().info(text)
 
     def _inflow(self):
-        """A fresh inflow model per solve, warm start from the baseline: the same as the identification
-        plant (bvi_atr_controller.plant), so a command gives the z the database predicts for it."""
+        """The baseline's fresh inflow, then a copy of its converged state per command: the same warm start
+        as the identification plant (bvi_atr_controller.plant), so a command gives the z the database predicts."""
+        if self.baseline_inflow is not None:
+            return copy.deepcopy(self.baseline_inflow)
         kind = self.p["inflow"]
         if kind == "free_wake":
             from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
@@ -108,9 +112,12 @@ class RotorSimNode:
         from bvi_rotor_sim.solver import solve_rotor
         self._fresh = True  # the next published revolution carries the new surface pressure
         t0 = time.perf_counter()
+        inflow = self._inflow()
         with interruptible():
             solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
-                                   inflow=self._inflow())
+                                   inflow=inflow)
+        if self.baseline is None:
+            self.baseline_inflow = copy.deepcopy(inflow)
         wall = time.perf_counter() - t0
         self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
                   f"{solution.thrust_n:.1f} N, {wall:.2f} s")
