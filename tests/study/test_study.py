@@ -1,5 +1,6 @@
 """`bvi.py study`: config validation, resumability hash, report from bags (synthetic), and the --quick run."""
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -132,6 +133,8 @@ def test_report_from_synthetic_bags(tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.slow
+@pytest.mark.skipif(os.environ.get("BVI_RUN_STUDY") != "1",
+                    reason="set BVI_RUN_STUDY=1: the free-wake closed loops take far longer than CI's budget")
 def test_quick_study_end_to_end(tmp_path):
     """`bvi.py study --quick` through the ROS system: every figure and table, finite numbers."""
     out = tmp_path / "report"
