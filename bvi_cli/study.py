@@ -127,7 +127,7 @@ def main(argv) -> int:
     ap = argparse.ArgumentParser(prog="bvi.py study", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="coarse case, small identification (CI, < 10 min)")
     ap.add_argument("--config", help="study YAML (default config/study.yaml, --quick: config/study_quick.yaml)")
-    ap.add_argument("--out", help="report folder (default report/, --quick: report_quick/ under the bag root); "
+    ap.add_argument("--out", help="report folder (default report/, --quick: <bag_root>/report/); "
                                   "bags then go to <out>/bags/")
     ap.add_argument("--stage", action="append", default=[], help="rerun this stage (repeatable)")
     ap.add_argument("--reuse-finished", action="store_true",
