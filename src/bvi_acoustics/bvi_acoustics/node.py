@@ -87,8 +87,12 @@ class AcousticsNode:
             freestream_velocity_m_s=np.asarray(info.freestream_velocity_m_s),
             speed_of_sound_m_s=info.speed_of_sound_m_s, density_kg_m3=info.density_kg_m3)
 
-    def _radiate(self, source, points_m):
-        kw = {}
+    def _kinematics(self, source):
+        """Source kinematics once per surface revolution, shared by the microphones and the plane."""
+        return f1a.source_kinematics(source, self.p["upsample"] or None)
+
+    def _radiate(self, source, points_m, kinematics):
+        kw = {"kinematics": kinematics}
         if self.p["upsample"]:
             kw["upsample"] = self.p["upsample"]
         if self.p["n_samples"]:
@@ -101,12 +105,13 @@ class AcousticsNode:
         t0 = time.perf_counter()
         digest = _digest(msg)
         if self._last is not None and self._last[0] == digest:
-            source, signals, harmonics, spl, bvi, oa = self._last[1]
+            source, kinematics, signals, harmonics, spl, bvi, oa = self._last[1]
         else:
             source = self._source(msg)
-            signals, harmonics, spl = self._radiate(source, self.mics.position_m)
+            kinematics = self._kinematics(source)
+            signals, harmonics, spl = self._radiate(source, self.mics.position_m, kinematics)
             bvi, oa = spectra.bvispl_db(spl, harmonics), spectra.oaspl_db(spl, harmonics)
-            self._last = (digest, (source, signals, harmonics, spl, bvi, oa))
+            self._last = (digest, (source, kinematics, signals, harmonics, spl, bvi, oa))
         t_sim = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         common = dict(revolution=msg.revolution, control_step=msg.control_step, names=self.mics.names)
@@ -119,14 +124,14 @@ class AcousticsNode:
         new_step = msg.control_step != self._last_map_step
         due = self._last_map_rev is None or msg.revolution >= self._last_map_rev + self.p["noise_map_every"]
         if due or (self.p["noise_map_on_new_command"] and new_step):
-            self._publish_map(msg, source, t_sim)
+            self._publish_map(msg, source, kinematics, t_sim)
         self.node.get_logger().info(
             f"revolution {msg.revolution} (control step {msg.control_step}): BVISPL {bvi[0]:.2f} dB, "
             f"OASPL {oa[0]:.2f} dB at {self.mics.names[0]}; mics {mic_s:.2f} s, total "
             f"{time.perf_counter() - t0:.2f} s")
 
-    def _publish_map(self, msg, source, t_sim):
-        _, harmonics, spl = self._radiate(source, self.plane.points_m())
+    def _publish_map(self, msg, source, kinematics, t_sim):
+        _, harmonics, spl = self._radiate(source, self.plane.points_m(), kinematics)
         shape = self.plane.shape
         bvi = spectra.bvispl_db(spl, harmonics).reshape(shape)
         oa = spectra.oaspl_db(spl, harmonics).reshape(shape)
