@@ -1,24 +1,12 @@
 """Synthetic periodic torsion operator (rotor-like numbers) and an independent Floquet forward solve."""
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.integrate import solve_ivp
+
+from bvi_atr_controller.synthetic import SyntheticTorsionOperator as Operator  # the one TorsionOperator stand-in
 
 OMEGA = 109.12
 # cantilever torsion modes sin((2k-1) pi r / 2R) at r = 0.75 R and 0.90 R
 PHI = np.array([[np.sin((2 * k - 1) * np.pi * r / 2) for r in (0.75, 0.90)] for k in (1, 2, 3)])
-
-
-@dataclass
-class Operator:
-    psi_rad: np.ndarray
-    mass: np.ndarray
-    damping: np.ndarray
-    stiffness: np.ndarray
-    forcing: np.ndarray
-    mode_shape_at_actuators: np.ndarray
-    omega_rad_s: float
-    baseline_modal: np.ndarray
 
 
 class Coefficients:
