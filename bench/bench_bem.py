@@ -10,7 +10,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "bvi_rotor_sim"))
 
-from bvi_rotor_sim.bem.biot_savart import BlockedLattices, SegmentSet, induced_velocity_textbook  # noqa: E402
+from bvi_rotor_sim.bem.biot_savart import SegmentSet, induced_velocity_textbook  # noqa: E402
+from bvi_rotor_sim.bem.lattice_tree import LatticeTree  # noqa: E402
 from bvi_rotor_sim.bem.free_wake import FreeWakeInflow  # noqa: E402
 from bvi_rotor_sim.bem.rigid import rigid_kinematics  # noqa: E402
 from bvi_rotor_sim.bem.settings import BemRotor, BemSettings  # noqa: E402
@@ -70,13 +71,7 @@ def run(quick: bool = True):
         dict(name="coarse_prescribed_wake_solve", value=t_coarse, unit="s",
              note=f"6+6 x 8, 72 steps, 1 spiral, {len(fw.history)} iterations, d_mu {fw.history[-1]['d_mu']:.1e}"),
     ]
-    lat = [w.lattice(s) for s in range(0, 72, 18)]
-    blk = BlockedLattices(lat, fw.core_m)
-    blk.velocity(tgt[:4])
-    t_blk = _median_time(lambda: blk.velocity(tgt), reps)
-    err_b = np.sqrt(((blk.velocity(tgt) - ref) ** 2).sum(1).mean() / (ref ** 2).sum(1).mean())
-    rows += [dict(name="biot_savart_blocked_speedup", value=t_ref / t_blk, unit="x",
-                  note=f"block dipoles (6x3 rings, ratio 3) vs textbook; coarse wake, RMS error {err_b:.1e}")]
+    rows += _tree_rows(quick)
     # Coarse free wake: a solve from scratch, then a re-solve from it after a 0.2 deg collective change.
     st = BemSettings.coarse(max_iterations=30)
     fw = FreeWakeInflow(ROTOR, st)
@@ -110,6 +105,39 @@ def run(quick: bool = True):
                       note="peak RSS after one solver (before the side-by-side copies)")]
         rows += _reuse_side_by_side("default", st, 1, fw)
     return rows
+
+
+def _tree_rows(quick):
+    """Tree code vs every segment direct (same fast kernel), side by side, on one instant of the
+    default prescribed wake (4 blades x 2 spirals; markers at every 2nd age as in the free wake)."""
+    from bvi_rotor_sim.bem.geometry import BladeGeometry
+    from bvi_rotor_sim.bem.wake import PeriodicWake, momentum_inflow_m_s
+    st = BemSettings()
+    geom = BladeGeometry(_kin(st.n_azimuth), ROTOR, st)
+    w = PeriodicWake(geom, ROTOR, st).prescribe(geom, momentum_inflow_m_s(3300.0, ROTOR), ROTOR.radius_m,
+                                                ROTOR.omega_rad_s)
+    r = 0.5 * (geom.r_nodes_m[1:] + geom.r_nodes_m[:-1]) / ROTOR.radius_m
+    w.mu = 12.0 * r * np.sqrt(np.maximum(1 - r ** 2, 0.01)) * (1 + 0.3 * np.sin(geom.psi_rad[:, None]))
+    steps = [k * st.n_azimuth // ROTOR.n_blades for k in range(ROTOR.n_blades)]
+    lats = [w.lattice(s, row0=geom.quarter_chord_m[s]) for s in steps]
+    tgt = np.concatenate([w.markers[s][::2].reshape(-1, 3) for s in steps])
+    if quick:
+        tgt = tgt[::8]
+    core = max(st.core_radius_chords, 2 * np.pi * ROTOR.radius_m / st.n_azimuth / ROTOR.chord_m) * ROTOR.chord_m
+    direct = LatticeTree(lats, core, far_ratio=0.0)
+    tree = LatticeTree(lats, core, block=(st.block_ages, st.block_span), far_ratio=st.far_field_ratio)
+    direct.velocity(tgt[:4]), tree.velocity(tgt[:4])
+    t_direct = _median_time(lambda: direct.velocity(tgt), 1 if quick else 3)
+    t_tree = _median_time(lambda: tree.velocity(tgt), 3)
+    ref = direct.velocity(tgt)
+    err = np.sqrt(((tree.velocity(tgt) - ref) ** 2).sum(1).mean() / (ref ** 2).sum(1).mean())
+    evals = tgt.shape[0] * direct.segments.n
+    return [dict(name="wake_direct_fast_kernel", value=evals / t_direct / 1e9, unit="G eval/s",
+                 note=f"default wake instant: {tgt.shape[0]} markers x {direct.segments.n} segments"),
+            dict(name="wake_tree_speedup", value=t_direct / t_tree, unit="x",
+                 note=f"tree code ({st.block_ages}x{st.block_span}-ring leaves, dipole + quadrupole, ratio "
+                      f"{st.far_field_ratio:g}) vs direct, side by side; {t_tree:.3f} s per instant"),
+            dict(name="wake_tree_rms_error", value=float(err), unit="-", note="RMS |dv| / RMS |v| vs direct")]
 
 
 def _reuse_side_by_side(label, st, iterations, fw=None):

@@ -39,6 +39,24 @@ def discover(only=None) -> list:
     return [n for n in names if not only or any(o in n for o in only)]
 
 
+def _merge_sections(path, lines, replaced) -> list:
+    """--only: keep the other sections of an existing file, under the machine details of their run."""
+    try:
+        old = open(path).read().split("\n## ")
+    except OSError:
+        return lines
+    title = lambda part: part.split("\n", 1)[0].strip()
+    skip = {"Machine", "Sections from an earlier run"}
+    kept = [part.rstrip("\n") for part in old[1:] if title(part) not in replaced | skip]
+    if not kept:
+        return lines
+    machine = [p for p in old[1:] if title(p) in ("Machine", "Sections from an earlier run")][:1]
+    lines += ["", "## Sections from an earlier run", ""]
+    if machine:
+        lines += [l for l in machine[0].split("\n")[1:] if l.startswith("- ")]
+    return lines + [line for part in kept for line in ("", "## " + part)]
+
+
 def main(argv) -> int:
     parser = argparse.ArgumentParser(prog="bvi.py bench")
     parser.add_argument("--quick", action="store_true", help="small sizes (smoke run)")
@@ -73,6 +91,8 @@ def main(argv) -> int:
             text = f"{value:.4g}" if isinstance(value, float) else str(value)
             lines.append(f"| {row.get('name')} | {text} | {row.get('unit', '')} | {row.get('note', '')} |")
         lines.append(f"\n(wall time of this section: {note})")
+    if args.only:
+        lines = _merge_sections(args.out, lines, {name for name, _, _ in sections})
     with open(args.out, "w") as handle:
         handle.write("\n".join(lines) + "\n")
     print(f"[bench] wrote {args.out}")

@@ -88,22 +88,3 @@ def test_lattice_merges_shared_edges():
             c = [m[j, s], m[j, s + 1], m[j + 1, s + 1], m[j + 1, s]]
             ref += induced_velocity_textbook(p, np.array(c), np.array(c[1:] + c[:1]), np.full(4, g[j, s]), 0.0)
     np.testing.assert_allclose(induced_velocity_textbook(p, sa, sb, sg, 0.0), ref, rtol=1e-10, atol=1e-12)
-
-
-def test_blocked_lattice_far_field():
-    """Two-level (block dipole) evaluation vs direct on a wavy lattice: exact when all near,
-    and within 2 % RMS with the default far-field ratio."""
-    from bvi_rotor_sim.bem.biot_savart import BlockedLattices
-    j, s = np.meshgrid(np.arange(61), np.arange(10), indexing="ij")
-    th = 0.05 * j
-    m = np.stack([(1 + 0.1 * s) * np.cos(th), (1 + 0.1 * s) * np.sin(th), -0.01 * j + 0.02 * np.sin(s)], -1)
-    rng = np.random.default_rng(4)
-    g = 1 + 0.3 * rng.normal(size=(60, 9))
-    tgt = m[::3, ::2].reshape(-1, 3) + 0.05
-    a, b, gg = lattice_segments(m, g)
-    ref = induced_velocity_textbook(tgt, a, b, gg, 0.01)
-    allnear = BlockedLattices([(m, g)], 0.01, far_ratio=0.0).velocity(tgt)
-    assert np.abs(allnear - ref).max() <= 1e-4 * np.abs(ref).max()
-    far = BlockedLattices([(m, g)], 0.01, far_ratio=3.0).velocity(tgt)
-    err = np.sqrt(((far - ref) ** 2).sum(1).mean() / (ref ** 2).sum(1).mean())
-    assert err < 0.02

@@ -67,18 +67,7 @@ class SegmentSet:
         if not core_m >= 0.0:
             raise ValueError(f"SegmentSet: core_m = {core_m}, must be >= 0")
         keep = gamma != 0.0
-        a, b, g = seg_a[keep], seg_b[keep], gamma[keep]
-        # Shift to a local origin so float32 positions keep their resolution.
-        self.origin = a.mean(axis=0) if a.shape[0] else np.zeros(3)
-        a = a - self.origin
-        b = b - self.origin
-        f = np.float32
-        self.ax, self.ay, self.az = (np.ascontiguousarray(a[:, k], dtype=f) for k in range(3))
-        r0 = b - a
-        self.r0x, self.r0y, self.r0z = (np.ascontiguousarray(r0[:, k], dtype=f) for k in range(3))
-        self.g4pi = np.ascontiguousarray(g * _INV_4PI, dtype=f)
-        self.core2l2 = np.ascontiguousarray(core_m * core_m * (r0 * r0).sum(axis=1), dtype=f)
-        self.n = int(g.size)
+        _fill_all(self, seg_a[keep], seg_b[keep], gamma[keep], core_m)
 
     def velocity(self, targets):
         """(n, 3) float64 velocity at targets (n, 3), fast mixed-precision kernel."""
@@ -94,47 +83,49 @@ class SegmentSet:
 _BLOCK = 512
 
 
+@nb.njit(cache=True, fastmath=True, inline="always")
+def segment_block_sum(px, py, pz, k0, k1, ax, ay, az, r0x, r0y, r0z, g4pi, core2l2):
+    """Velocity at p of segments k0..k1-1 (float32 SoA): float32 terms and sums over runs of
+    _BLOCK segments, float64 sum of the runs (Katz & Plotkin Eq. 10.115, Rankine core)."""
+    eps = np.float32(1e-30)
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for b0 in range(k0, k1, _BLOCK):
+        bx = np.float32(0.0)
+        by = np.float32(0.0)
+        bz = np.float32(0.0)
+        for k in range(b0, min(b0 + _BLOCK, k1)):
+            r1x = px - ax[k]
+            r1y = py - ay[k]
+            r1z = pz - az[k]
+            r2x = r1x - r0x[k]
+            r2y = r1y - r0y[k]
+            r2z = r1z - r0z[k]
+            cx = r1y * r2z - r1z * r2y
+            cy = r1z * r2x - r1x * r2z
+            cz = r1x * r2y - r1y * r2x
+            c2 = cx * cx + cy * cy + cz * cz
+            q1 = r1x * r1x + r1y * r1y + r1z * r1z + eps
+            q2 = r2x * r2x + r2y * r2y + r2z * r2z + eps
+            den = max(c2, core2l2[k]) + eps
+            d1 = r0x[k] * r1x + r0y[k] * r1y + r0z[k] * r1z
+            d2 = r0x[k] * r2x + r0y[k] * r2y + r0z[k] * r2z
+            kk = g4pi[k] * (d1 / np.sqrt(q1) - d2 / np.sqrt(q2)) / den
+            bx += kk * cx
+            by += kk * cy
+            bz += kk * cz
+        sx += bx
+        sy += by
+        sz += bz
+    return sx, sy, sz
+
+
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def _fast_kernel(tx, ty, tz, ax, ay, az, r0x, r0y, r0z, g4pi, core2l2, out):
-    """float32 terms, float32 sums over blocks of _BLOCK segments, float64 sum of blocks."""
-    n = tx.size
-    m = ax.size
-    eps = np.float32(1e-30)
-    for i in nb.prange(n):
-        px = tx[i]
-        py = ty[i]
-        pz = tz[i]
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for k0 in range(0, m, _BLOCK):
-            k1 = min(k0 + _BLOCK, m)
-            bx_ = np.float32(0.0)
-            by_ = np.float32(0.0)
-            bz_ = np.float32(0.0)
-            for k in range(k0, k1):
-                r1x = px - ax[k]
-                r1y = py - ay[k]
-                r1z = pz - az[k]
-                r2x = r1x - r0x[k]
-                r2y = r1y - r0y[k]
-                r2z = r1z - r0z[k]
-                cx = r1y * r2z - r1z * r2y
-                cy = r1z * r2x - r1x * r2z
-                cz = r1x * r2y - r1y * r2x
-                c2 = cx * cx + cy * cy + cz * cz
-                q1 = r1x * r1x + r1y * r1y + r1z * r1z + eps
-                q2 = r2x * r2x + r2y * r2y + r2z * r2z + eps
-                den = max(c2, core2l2[k]) + eps
-                d1 = r0x[k] * r1x + r0y[k] * r1y + r0z[k] * r1z
-                d2 = r0x[k] * r2x + r0y[k] * r2y + r0z[k] * r2z
-                kk = g4pi[k] * (d1 / np.sqrt(q1) - d2 / np.sqrt(q2)) / den
-                bx_ += kk * cx
-                by_ += kk * cy
-                bz_ += kk * cz
-            sx += bx_
-            sy += by_
-            sz += bz_
+    """Every segment on every target (segment_block_sum)."""
+    for i in nb.prange(tx.size):
+        sx, sy, sz = segment_block_sum(tx[i], ty[i], tz[i], 0, ax.size, ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
         out[i, 0] = sx
         out[i, 1] = sy
         out[i, 2] = sz
@@ -166,80 +157,10 @@ def lattice_segments(markers, gamma):
     return np.concatenate([a1, a2]), np.concatenate([b1, b2]), np.concatenate([g1, g2])
 
 
-class BlockedLattices:
-    """Vortex lattices split in blocks: direct segments near a target, the block's doublet
-    (vortex-ring dipole, m = sum Gamma A) beyond far_ratio block radii (two-level tree code).
-
-    lattices: list of (markers (J+1, S+1, 3), gamma (J, S)); direct: optional (a, b, g) segments
-    always evaluated directly. far_ratio = 0 disables the far field (all direct).
-    """
-
-    def __init__(self, lattices, core_m, block=(6, 3), far_ratio=3.0, direct=None):
-        parts = [_lattice_blocks(np.asarray(m, float), np.asarray(g, float), block) for m, g in lattices]
-        if direct is not None and len(direct[2]):
-            a = np.asarray(direct[0], float).reshape(-1, 3)
-            parts.append((a, np.asarray(direct[1], float).reshape(-1, 3), np.asarray(direct[2], float).ravel(),
-                          a.mean(0)[None], np.array([np.inf]), np.zeros((1, 3)), np.array([a.shape[0]])))
-        a, b, g, cen, rad, mom, count = (np.concatenate(x) for x in zip(*parts))
-        self.segments = SegmentSet.__new__(SegmentSet)
-        _fill_all(self.segments, a, b, g, core_m)  # keeps zero-strength segments: offsets stay valid
-        f = np.float32
-        cen = cen - self.segments.origin
-        self.cx, self.cy, self.cz = (np.ascontiguousarray(cen[:, k], dtype=f) for k in range(3))
-        far2 = np.full(rad.shape, np.inf) if far_ratio <= 0 else (far_ratio * rad) ** 2
-        self.far2 = np.ascontiguousarray(far2, dtype=f)
-        mom = mom * _INV_4PI
-        self.mx, self.my, self.mz = (np.ascontiguousarray(mom[:, k], dtype=f) for k in range(3))
-        self.start = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
-
-    def velocity(self, targets):
-        t = np.asarray(targets, dtype=np.float64).reshape(-1, 3) - self.segments.origin
-        tx, ty, tz = (np.ascontiguousarray(t[:, k], dtype=np.float32) for k in range(3))
-        out = np.zeros((t.shape[0], 3))
-        s = self.segments
-        _blocked_kernel(tx, ty, tz, self.cx, self.cy, self.cz, self.far2, self.mx, self.my, self.mz,
-                        self.start, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
-        return out
-
-
-def _lattice_blocks(markers, gamma, block):
-    """Vectorised split of one lattice into blocks (padded with zero rings): per-block segments
-    (as lattice_segments of the block's own rings), centroids, radii, dipole moments, counts."""
-    nj, ns = gamma.shape
-    ba, bs = min(block[0], nj), min(block[1], ns)
-    pj, ps = -(-nj // ba) * ba, -(-ns // bs) * bs
-    rows = np.minimum(np.arange(pj + 1), nj)
-    cols = np.minimum(np.arange(ps + 1), ns)
-    m = markers[rows][:, cols]
-    g = np.zeros((pj, ps))
-    g[:nj, :ns] = gamma
-    qj, qs = pj // ba, ps // bs
-    ri = (np.arange(qj)[:, None] * ba + np.arange(ba + 1)[None, :])  # (qj, ba+1)
-    ci = (np.arange(qs)[:, None] * bs + np.arange(bs + 1)[None, :])  # (qs, bs+1)
-    sub = m[ri[:, None, :, None], ci[None, :, None, :]]  # (qj, qs, ba+1, bs+1, 3)
-    gs = g.reshape(qj, ba, qs, bs).transpose(0, 2, 1, 3)  # (qj, qs, ba, bs)
-    gp = np.zeros((qj, qs, ba + 2, bs))
-    gp[:, :, 1:-1] = gs
-    g1 = gp[:, :, 1:] - gp[:, :, :-1]  # spanwise rows
-    gq = np.zeros((qj, qs, ba, bs + 2))
-    gq[:, :, :, 1:-1] = gs
-    g2 = gq[:, :, :, :-1] - gq[:, :, :, 1:]  # trailing columns
-    nb = qj * qs
-    a = np.concatenate([sub[:, :, :, :-1].reshape(nb, -1, 3), sub[:, :, :-1, :].reshape(nb, -1, 3)], 1)
-    b = np.concatenate([sub[:, :, :, 1:].reshape(nb, -1, 3), sub[:, :, 1:, :].reshape(nb, -1, 3)], 1)
-    gg = np.concatenate([g1.reshape(nb, -1), g2.reshape(nb, -1)], 1)
-    area = 0.5 * np.cross(sub[:, :, 1:, 1:] - sub[:, :, :-1, :-1], sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:])
-    mom = (gs[..., None] * area).sum((2, 3)).reshape(nb, 3)
-    flat = sub.reshape(nb, -1, 3)
-    cen = flat.mean(1)
-    rad = np.sqrt(((flat - cen[:, None]) ** 2).sum(-1).max(1))
-    count = np.full(nb, a.shape[1])
-    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, count
-
-
 def _fill_all(obj, a, b, g, core_m):
-    """SegmentSet fields without dropping zero-strength segments (block offsets stay valid)."""
-    obj.origin = a.mean(axis=0)
+    """SegmentSet fields (float32 structure of arrays about a local origin, so float32 positions
+    keep their resolution); zero-strength segments are kept (block offsets stay valid)."""
+    obj.origin = a.mean(axis=0) if a.shape[0] else np.zeros(3)
     a = a - obj.origin
     b = b - obj.origin
     f = np.float32
@@ -249,62 +170,3 @@ def _fill_all(obj, a, b, g, core_m):
     obj.g4pi = np.ascontiguousarray(g * _INV_4PI, dtype=f)
     obj.core2l2 = np.ascontiguousarray(core_m * core_m * (r0 * r0).sum(axis=1), dtype=f)
     obj.n = int(g.size)
-
-
-@nb.njit(parallel=True, cache=True, fastmath=True)
-def _blocked_kernel(tx, ty, tz, cx, cy, cz, far2, mx, my, mz, start, ax, ay, az, r0x, r0y, r0z,
-                    g4pi, core2l2, out):
-    n = tx.size
-    nblk = cx.size
-    eps = np.float32(1e-30)
-    three = np.float32(3.0)
-    for i in nb.prange(n):
-        px = tx[i]
-        py = ty[i]
-        pz = tz[i]
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for blk in range(nblk):
-            dx = px - cx[blk]
-            dy = py - cy[blk]
-            dz = pz - cz[blk]
-            d2 = dx * dx + dy * dy + dz * dz
-            if d2 > far2[blk]:
-                # point doublet: u = (3 (m.r) r / r^2 - m) / r^3 (m already over 4 pi)
-                inv = np.float32(1.0) / np.sqrt(d2)
-                inv3 = inv * inv * inv
-                mr = (mx[blk] * dx + my[blk] * dy + mz[blk] * dz) * inv * inv
-                sx += (three * mr * dx - mx[blk]) * inv3
-                sy += (three * mr * dy - my[blk]) * inv3
-                sz += (three * mr * dz - mz[blk]) * inv3
-                continue
-            bx_ = np.float32(0.0)
-            by_ = np.float32(0.0)
-            bz_ = np.float32(0.0)
-            for k in range(start[blk], start[blk + 1]):
-                r1x = px - ax[k]
-                r1y = py - ay[k]
-                r1z = pz - az[k]
-                r2x = r1x - r0x[k]
-                r2y = r1y - r0y[k]
-                r2z = r1z - r0z[k]
-                c_x = r1y * r2z - r1z * r2y
-                c_y = r1z * r2x - r1x * r2z
-                c_z = r1x * r2y - r1y * r2x
-                c2 = c_x * c_x + c_y * c_y + c_z * c_z
-                q1 = r1x * r1x + r1y * r1y + r1z * r1z + eps
-                q2 = r2x * r2x + r2y * r2y + r2z * r2z + eps
-                den = max(c2, core2l2[k]) + eps
-                d1 = r0x[k] * r1x + r0y[k] * r1y + r0z[k] * r1z
-                d2k = r0x[k] * r2x + r0y[k] * r2y + r0z[k] * r2z
-                kk = g4pi[k] * (d1 / np.sqrt(q1) - d2k / np.sqrt(q2)) / den
-                bx_ += kk * c_x
-                by_ += kk * c_y
-                bz_ += kk * c_z
-            sx += bx_
-            sy += by_
-            sz += bz_
-        out[i, 0] = sx
-        out[i, 1] = sy
-        out[i, 2] = sz

@@ -12,8 +12,9 @@ import numpy as np
 
 from ..inflow import InflowModel
 from ..surface import SurfacePressureData
-from .biot_savart import BlockedLattices, lattice_segments
+from .biot_savart import lattice_segments
 from .geometry import BladeGeometry
+from .lattice_tree import LatticeTree
 from .morino import MorinoSolver
 from .panels import PanelSet
 from .pressure import bernoulli_pressure, surface_gradient
@@ -191,8 +192,8 @@ class FreeWakeInflow(InflowModel):
     # ---- wake velocities ---------------------------------------------------------------------
     def _lattices(self, lattices, core_m, direct=None):
         st = self.settings
-        return BlockedLattices(lattices, core_m, block=(st.block_ages, st.block_span),
-                               far_ratio=st.far_field_ratio, direct=direct)
+        return LatticeTree(lattices, core_m, block=(st.block_ages, st.block_span),
+                           far_ratio=st.far_field_ratio, direct=direct)
 
     def _blade_segments(self, s):
         """Blade-1 doublets at step s as vortex rings (body lattice + end caps)."""

@@ -46,11 +46,13 @@ class BemSettings:
     # changes between coupling passes are near-rigid section rotations. 0: refactor every update.
     refactor_tolerance_chords: float = 0.01
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
-    # Biot-Savart of the wake by blocks of block_ages x block_span rings: direct near a target, the
-    # block's ring dipole beyond far_field_ratio block radii (0: all direct). Measured on a default
-    # prescribed wake: 1.1 % RMS velocity error, 3x faster (bench_bem).
-    far_field_ratio: float = 3.0
-    block_ages: int = 6
+    # Biot-Savart of the wake by a tree code (lattice_tree.py): leaves of block_ages x block_span
+    # rings summed directly near a target, a node's ring dipole + quadrupole beyond
+    # far_field_ratio node radii (0: all direct). Measured on the default prescribed wake (one
+    # instant, 13,756 markers): ratio 4 gives 1.4 % RMS velocity error at 19x less work than
+    # direct; error falls as ratio^-3.5 (tests/bem/test_lattice_tree.py).
+    far_field_ratio: float = 4.0
+    block_ages: int = 3
     block_span: int = 3
 
     @classmethod

@@ -1,0 +1,215 @@
+"""Tree code for the Biot-Savart velocity of vortex-ring lattices (Barnes & Hut, Nature 324, 1986).
+
+Leaves are blocks of block_ages x block_span rings with their own segments; parents merge 2 x 2
+children on the lattice's block grid up to one root per lattice. A target takes a node's ring
+dipole m = sum Gamma A (far field of closed vortex rings) when it is beyond far_ratio node radii,
+else descends; leaves near the target are summed segment by segment (Rankine core).
+"""
+import numba as nb
+import numpy as np
+
+from .biot_savart import _INV_4PI, SegmentSet, _fill_all, segment_block_sum
+
+_STACK = 512  # traversal stack per target: roots + 3 x depth entries
+_CHUNK = 32  # targets per parallel task (one stack allocation each)
+
+
+def _lattice_blocks(markers, gamma, block):
+    """Vectorised split of one lattice into blocks (padded with zero rings): per-block segments
+    (as lattice_segments of the block's own rings), centroids, radii, dipole moments, grid shape."""
+    nj, ns = gamma.shape
+    ba, bs = min(block[0], nj), min(block[1], ns)
+    pj, ps = -(-nj // ba) * ba, -(-ns // bs) * bs
+    rows = np.minimum(np.arange(pj + 1), nj)
+    cols = np.minimum(np.arange(ps + 1), ns)
+    m = markers[rows][:, cols]
+    g = np.zeros((pj, ps))
+    g[:nj, :ns] = gamma
+    qj, qs = pj // ba, ps // bs
+    ri = (np.arange(qj)[:, None] * ba + np.arange(ba + 1)[None, :])  # (qj, ba+1)
+    ci = (np.arange(qs)[:, None] * bs + np.arange(bs + 1)[None, :])  # (qs, bs+1)
+    sub = m[ri[:, None, :, None], ci[None, :, None, :]]  # (qj, qs, ba+1, bs+1, 3)
+    gs = g.reshape(qj, ba, qs, bs).transpose(0, 2, 1, 3)  # (qj, qs, ba, bs)
+    gp = np.zeros((qj, qs, ba + 2, bs))
+    gp[:, :, 1:-1] = gs
+    g1 = gp[:, :, 1:] - gp[:, :, :-1]  # spanwise rows
+    gq = np.zeros((qj, qs, ba, bs + 2))
+    gq[:, :, :, 1:-1] = gs
+    g2 = gq[:, :, :, :-1] - gq[:, :, :, 1:]  # trailing columns
+    nb_ = qj * qs
+    a = np.concatenate([sub[:, :, :, :-1].reshape(nb_, -1, 3), sub[:, :, :-1, :].reshape(nb_, -1, 3)], 1)
+    b = np.concatenate([sub[:, :, :, 1:].reshape(nb_, -1, 3), sub[:, :, 1:, :].reshape(nb_, -1, 3)], 1)
+    gg = np.concatenate([g1.reshape(nb_, -1), g2.reshape(nb_, -1)], 1)
+    area = 0.5 * np.cross(sub[:, :, 1:, 1:] - sub[:, :, :-1, :-1], sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:])
+    ring_m = gs[..., None] * area  # (qj, qs, ba, bs, 3) ring dipoles
+    mom = ring_m.sum((2, 3))
+    flat = sub.reshape(qj, qs, -1, 3)
+    cen = flat.mean(2)
+    rad = np.sqrt(((flat - cen[:, :, None]) ** 2).sum(-1).max(2))
+    ring_c = 0.25 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, :-1] + sub[:, :, 1:, :-1] + sub[:, :, :-1, 1:])
+    quad = np.einsum("abijk,abijl->abkl", ring_c - cen[:, :, None, None], ring_m)  # sum (y - c) (x) m
+    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, quad, a.shape[1]
+
+
+def _parents(cen, rad, mom, quad, index):
+    """Merge 2 x 2 children of a (qj, qs) node grid: centres, radii, dipole moments, quadrupole
+    tensors (shifted to the parent centre), child indices (-1: none)."""
+    qj, qs = index.shape
+    pj, ps = -(-qj // 2), -(-qs // 2)
+    child = np.full((pj, ps, 4), -1, dtype=np.int64)
+    c_sum = np.zeros((pj, ps, 3))
+    count = np.zeros((pj, ps))
+    m_sum = np.zeros((pj, ps, 3))
+    for dj in range(2):
+        for ds in range(2):
+            sj, ss = slice(dj, qj, 2), slice(ds, qs, 2)
+            nj_, ns_ = index[sj, ss].shape
+            child[:nj_, :ns_, 2 * dj + ds] = index[sj, ss]
+            c_sum[:nj_, :ns_] += cen[sj, ss]
+            m_sum[:nj_, :ns_] += mom[sj, ss]
+            count[:nj_, :ns_] += 1
+    c_par = c_sum / count[..., None]
+    r_par = np.zeros((pj, ps))
+    q_par = np.zeros((pj, ps, 3, 3))
+    for dj in range(2):
+        for ds in range(2):
+            sj, ss = slice(dj, qj, 2), slice(ds, qs, 2)
+            nj_, ns_ = index[sj, ss].shape
+            shift = cen[sj, ss] - c_par[:nj_, :ns_]
+            r_par[:nj_, :ns_] = np.maximum(r_par[:nj_, :ns_], np.linalg.norm(shift, axis=-1) + rad[sj, ss])
+            q_par[:nj_, :ns_] += quad[sj, ss] + shift[..., :, None] * mom[sj, ss][..., None, :]
+    return c_par, r_par, m_sum, q_par, child
+
+
+class LatticeTree:
+    """Velocity of vortex lattices (and optional always-direct segments) by the tree code.
+
+    lattices: list of (markers (J+1, S+1, 3), gamma (J, S)); direct: optional (a, b, g) segments
+    summed directly for every target; far_ratio = 0: every segment directly (exact sum).
+    """
+
+    def __init__(self, lattices, core_m, block=(2, 2), far_ratio=3.0, direct=None):
+        seg_parts, nodes, roots = [], [], []
+        n_nodes, n_seg = 0, 0
+        for markers, gamma in lattices:
+            a, b, g, cen, rad, mom, quad, per = _lattice_blocks(np.asarray(markers, float), np.asarray(gamma, float),
+                                                                block)
+            qj, qs = rad.shape
+            seg_parts.append((a, b, g))
+            index = n_nodes + np.arange(qj * qs).reshape(qj, qs)
+            start = n_seg + per * np.arange(qj * qs)
+            nodes.append((cen.reshape(-1, 3), rad.ravel(), mom.reshape(-1, 3), quad.reshape(-1, 9),
+                          np.full((qj * qs, 4), -1), start, start + per))
+            n_nodes += qj * qs
+            n_seg += a.shape[0]
+            while index.size > 1:
+                cen, rad, mom, quad, child = _parents(cen, rad, mom, quad, index)
+                k = rad.size
+                index = n_nodes + np.arange(k).reshape(rad.shape)
+                nodes.append((cen.reshape(-1, 3), rad.ravel(), mom.reshape(-1, 3), quad.reshape(-1, 9),
+                              child.reshape(-1, 4), np.zeros(k, np.int64), np.zeros(k, np.int64)))
+                n_nodes += k
+            roots.append(int(index.ravel()[0]))
+        if direct is not None and len(direct[2]):
+            a = np.asarray(direct[0], float).reshape(-1, 3)
+            seg_parts.append((a, np.asarray(direct[1], float).reshape(-1, 3), np.asarray(direct[2], float).ravel()))
+            nodes.append((a.mean(0)[None], np.array([np.inf]), np.zeros((1, 3)), np.zeros((1, 9)),
+                          np.full((1, 4), -1), np.array([n_seg]), np.array([n_seg + a.shape[0]])))
+            roots.append(n_nodes)
+        if not seg_parts:
+            raise ValueError("LatticeTree: no lattices and no direct segments")
+        a, b, g = (np.concatenate(x) for x in zip(*seg_parts))
+        cen, rad, mom, quad, child, s0, s1 = (np.concatenate(x) for x in zip(*nodes))
+        self.segments = SegmentSet.__new__(SegmentSet)
+        _fill_all(self.segments, a, b, g, core_m)  # keeps zero-strength segments: offsets stay valid
+        cen = cen - self.segments.origin
+        f = np.float32
+        self.cx, self.cy, self.cz = (np.ascontiguousarray(cen[:, k], dtype=f) for k in range(3))
+        far2 = np.full(rad.shape, np.inf) if far_ratio <= 0 else (far_ratio * rad) ** 2
+        self.far2 = np.ascontiguousarray(far2, dtype=f)
+        mom = mom * _INV_4PI
+        self.mx, self.my, self.mz = (np.ascontiguousarray(mom[:, k], dtype=f) for k in range(3))
+        self.quad = np.ascontiguousarray(quad * _INV_4PI, dtype=f)  # (n_nodes, 9) row-major Q[j, l]
+        self.child = np.ascontiguousarray(child, dtype=np.int64)
+        self.seg0, self.seg1 = np.ascontiguousarray(s0, np.int64), np.ascontiguousarray(s1, np.int64)
+        self.roots = np.asarray(roots, dtype=np.int64)
+        self.n_nodes = int(rad.size)
+
+    def velocity(self, targets):
+        """(n, 3) float64 velocity at targets (n, 3)."""
+        t = np.asarray(targets, dtype=np.float64).reshape(-1, 3) - self.segments.origin
+        tx, ty, tz = (np.ascontiguousarray(t[:, k], dtype=np.float32) for k in range(3))
+        out = np.zeros((t.shape[0], 3))
+        s = self.segments
+        _tree_kernel(tx, ty, tz, self.roots, self.cx, self.cy, self.cz, self.far2, self.mx, self.my, self.mz,
+                     self.quad, self.child, self.seg0, self.seg1, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
+        return out
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _dipole_quadrupole(dx, dy, dz, d2, mx, my, mz, q):
+    """Far field of ring dipoles m_k at c + delta_k (all over 4 pi), r = x - c, Q = sum delta (x) m:
+    u = (3 (M.r) r / r^2 - M) / r^3 - [3 (tr Q r + Q r + Q^T r) / r^5 - 15 (r.Q r) r / r^7]."""
+    inv2 = np.float32(1.0) / d2
+    inv3 = inv2 * np.sqrt(inv2)
+    inv5 = inv3 * inv2
+    mr = (mx * dx + my * dy + mz * dz) * inv2
+    qrx = q[0] * dx + q[1] * dy + q[2] * dz  # Q r
+    qry = q[3] * dx + q[4] * dy + q[5] * dz
+    qrz = q[6] * dx + q[7] * dy + q[8] * dz
+    qtx = q[0] * dx + q[3] * dy + q[6] * dz  # Q^T r
+    qty = q[1] * dx + q[4] * dy + q[7] * dz
+    qtz = q[2] * dx + q[5] * dy + q[8] * dz
+    tr = q[0] + q[4] + q[8]
+    rqr = (dx * qrx + dy * qry + dz * qrz) * inv2
+    three = np.float32(3.0)
+    a = three * (tr - np.float32(5.0) * rqr) * inv5
+    ux = (three * mr * dx - mx) * inv3 - (a * dx + three * (qrx + qtx) * inv5)
+    uy = (three * mr * dy - my) * inv3 - (a * dy + three * (qry + qty) * inv5)
+    uz = (three * mr * dz - mz) * inv3 - (a * dz + three * (qrz + qtz) * inv5)
+    return ux, uy, uz
+
+
+@nb.njit(parallel=True, cache=True, fastmath=True)
+def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, child, seg0, seg1,
+                 ax, ay, az, r0x, r0y, r0z, g4pi, core2l2, out):
+    n = tx.size
+    for chunk in nb.prange((n + _CHUNK - 1) // _CHUNK):
+        stack = np.empty(_STACK, dtype=np.int64)
+        for i in range(chunk * _CHUNK, min(n, (chunk + 1) * _CHUNK)):
+            px = tx[i]
+            py = ty[i]
+            pz = tz[i]
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            top = 0
+            for r in range(roots.size):
+                stack[top] = roots[r]
+                top += 1
+            while top > 0:
+                top -= 1
+                node = stack[top]
+                dx = px - cx[node]
+                dy = py - cy[node]
+                dz = pz - cz[node]
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 > far2[node]:
+                    ux, uy, uz = _dipole_quadrupole(dx, dy, dz, d2, mx[node], my[node], mz[node], quad[node])
+                    sx += ux
+                    sy += uy
+                    sz += uz
+                elif child[node, 0] < 0 and child[node, 1] < 0 and child[node, 2] < 0 and child[node, 3] < 0:
+                    bx, by, bz = segment_block_sum(px, py, pz, seg0[node], seg1[node],
+                                                   ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
+                    sx += bx
+                    sy += by
+                    sz += bz
+                else:
+                    for c in range(4):
+                        if child[node, c] >= 0:
+                            stack[top] = child[node, c]
+                            top += 1
+            out[i, 0] = sx
+            out[i, 1] = sy
+            out[i, 2] = sz

@@ -1,0 +1,61 @@
+"""Tree code (lattice_tree.py) against the direct segment sum."""
+import numpy as np
+
+from bvi_rotor_sim.bem.biot_savart import induced_velocity_textbook, lattice_segments
+from bvi_rotor_sim.bem.lattice_tree import LatticeTree
+
+
+def _wavy_lattice():
+    j, s = np.meshgrid(np.arange(61), np.arange(10), indexing="ij")
+    th = 0.05 * j
+    m = np.stack([(1 + 0.1 * s) * np.cos(th), (1 + 0.1 * s) * np.sin(th), -0.01 * j + 0.02 * np.sin(s)], -1)
+    g = 1 + 0.3 * np.random.default_rng(4).normal(size=(60, 9))
+    return m, g
+
+
+def _rms_rel(v, ref):
+    return np.sqrt(((v - ref) ** 2).sum(1).mean() / (ref ** 2).sum(1).mean())
+
+
+def test_all_direct_equals_textbook_sum():
+    """far_ratio 0: every segment direct, equal to the float64 textbook sum to float32 round-off;
+    always-direct extra segments are added exactly."""
+    m, g = _wavy_lattice()
+    tgt = m[::3, ::2].reshape(-1, 3) + 0.05
+    a, b, gg = lattice_segments(m, g)
+    extra = (np.array([[0.0, 0.0, 0.5]]), np.array([[0.0, 1.0, 0.5]]), np.array([2.0]))
+    ref = induced_velocity_textbook(tgt, np.vstack([a, extra[0]]), np.vstack([b, extra[1]]),
+                                    np.concatenate([gg, extra[2]]), 0.01)
+    got = LatticeTree([(m, g)], 0.01, far_ratio=0.0, direct=extra).velocity(tgt)
+    assert np.abs(got - ref).max() <= 1e-4 * np.abs(ref).max()
+
+
+def test_multipole_error_falls_as_distance_squared():
+    """One flat cluster of parallelogram rings always taken as far field: the dipole + quadrupole
+    expansion leaves an error falling as (size/d)^2 (dipole only would give (size/d)^1)."""
+    j, s = np.meshgrid(np.arange(5), np.arange(5), indexing="ij")
+    m = np.stack([0.1 * j + 0.03 * s, 0.1 * s, 0.0 * j], -1)
+    g = np.random.default_rng(1).normal(size=(4, 4))
+    exact = LatticeTree([(m, g)], 0.0, block=(4, 4), far_ratio=0.0)
+    multipole = LatticeTree([(m, g)], 0.0, block=(4, 4), far_ratio=1e-6)
+    d = np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
+    dist = np.array([1.0, 2.0, 4.0, 8.0])
+    err = []
+    for r in dist:
+        t = (m.reshape(-1, 3).mean(0) + r * d)[None]
+        ref = exact.velocity(t)
+        err.append(np.linalg.norm(multipole.velocity(t) - ref) / np.linalg.norm(ref))
+    slope = np.polyfit(np.log(dist), np.log(err), 1)[0]
+    assert -2.3 < slope < -1.7, (slope, err)
+
+
+def test_tree_error_small_and_falling_with_ratio():
+    """Wavy lattice, two-level and deeper trees: RMS error < 2 % at the default ratio 4 and at
+    least 4x smaller at ratio 8 (third-order truncation)."""
+    m, g = _wavy_lattice()
+    tgt = m[::3, ::2].reshape(-1, 3) + 0.05
+    ref = LatticeTree([(m, g)], 0.01, far_ratio=0.0).velocity(tgt)
+    for block in ((3, 3), (2, 2)):
+        e4 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=4.0).velocity(tgt), ref)
+        e8 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=8.0).velocity(tgt), ref)
+        assert e4 < 0.02 and e8 < e4 / 4, (block, e4, e8)
