@@ -69,6 +69,7 @@ _SPEC = [
     ("bem.n_wake_spirals", "bem_n_wake_spirals", "float", 0.1, 20.0),
     ("bem.vortex_core_radius_m", "bem_vortex_core_radius_m", "float", 1e-6, INF),
     ("bem.coupling_tolerance", "bem_coupling_tolerance", "float", 1e-6, 0.2),
+    ("bem.wake_iterations_per_pass", "bem_wake_iterations_per_pass", "int", 1, 100),
 ]
 
 
@@ -124,6 +125,7 @@ class RotorCase:
     bem_n_wake_spirals: float
     bem_vortex_core_radius_m: float
     bem_coupling_tolerance: float  # replaces inflow_tolerance when the inflow is the free-wake BEM
+    bem_wake_iterations_per_pass: int  # wake relaxations per coupling pass from an existing wake
     source: str = "<memory>"
 
     def replace(self, **changes) -> "RotorCase":

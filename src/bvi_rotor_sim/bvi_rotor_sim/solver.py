@@ -182,11 +182,12 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         change = float(inflow.update(kin))
         inflow_history.append(change)
         prob.blade.set_inflow(inflow.induced_velocity_m_s())
-        if change < inflow_tol:
+        if change < inflow_tol and getattr(inflow, "converged", True):  # free wake: its own tolerance too
             break
     mean = hub.mean(0)
     trim_res = np.array([mean[2] - case.thrust_target_n, mean[3], mean[4]])
-    inflow_ok = inflow_history[-1] < inflow_tol
+    wake_ok = bool(getattr(inflow, "converged", True))
+    inflow_ok = inflow_history[-1] < inflow_tol and wake_ok
     surface = inflow.surface_pressure(kin) if hasattr(inflow, "surface_pressure") else None
     loads = out["loads"]
     d = prob.blade.st.dofs
@@ -201,7 +202,7 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
                         f"{case.trim_thrust_tolerance_n} N, {case.trim_moment_tolerance_nm} N m)")
     if not inflow_ok:
         problems.append(f"inflow coupling: relative change history {inflow_history} "
-                        f"(tolerance {inflow_tol})")
+                        f"(tolerance {inflow_tol})" + ("" if wake_ok else "; free wake not converged"))
     tip_shape = prob.blade.st.torsion_shape_at_radius([case.radius_m])[:, 0]
     return RotorSolution(
         model=model, azimuth_rad=prob.blade.psi.copy(), radius_m=prob.blade.r_a.copy(), cn_m2=loads.cn_m2,

@@ -63,3 +63,4 @@ bem:
   n_wake_spirals: 2
   vortex_core_radius_m: 0.0121    # choice: 10 % chord Rankine core
   coupling_tolerance: 2.0e-2      # solver.inflow_tolerance for the free-wake inflow: RMS change of the free-wake inflow between coupled passes; the discrete tip vortices passing the blades keep it at ~1e-2 (measured 0.0198 after 6 passes, coarse), 1e-4 is for the smooth momentum/Drees models
+  wake_iterations_per_pass: 3     # wake relaxations per coupling pass once a wake exists; the pass loop ends when wake (its own tolerance), blade response and trim have all converged

@@ -25,6 +25,7 @@ from .wake import PeriodicWake, momentum_inflow_m_s
 def settings_from_case(case, **overrides):
     """BemSettings from the case's bem_* fields (paper resolution in hart2_default.yaml)."""
     kw = dict(n_chordwise_per_side=int(case.bem_n_chordwise), n_spanwise=int(case.bem_n_spanwise),
+              iterations_per_pass=int(case.bem_wake_iterations_per_pass),
               n_azimuth=int(case.n_azimuth), n_spirals=int(round(case.bem_n_wake_spirals)),
               core_radius_chords=float(case.bem_vortex_core_radius_m) / float(case.chord_m))
     if abs(case.bem_n_wake_spirals - round(case.bem_n_wake_spirals)) > 1e-9:
@@ -90,7 +91,7 @@ class FreeWakeInflow(InflowModel):
         self._psi_out = np.asarray(kinematics.psi_rad, float)
         old = self._inflow
         self.converged = False
-        for it in range(st.max_iterations):
+        for it in range(st.max_iterations if fresh else st.iterations_per_pass):
             mu_old = self.wake.mu.copy()
             t1 = time.perf_counter()
             for _ in range(st.bem_sweeps):
@@ -105,7 +106,7 @@ class FreeWakeInflow(InflowModel):
                                      wake_s=time.perf_counter() - t2))
             if self.progress:
                 self.progress(self.history[-1])
-            if max(dmu, dx) < st.tolerance and it > 0:
+            if max(dmu, dx) < st.tolerance and (it > 0 or not fresh):
                 self.converged = True
                 break
         new = _resample_to(self._strip_inflow_at_sections(), geom.psi_rad, self._psi_out)

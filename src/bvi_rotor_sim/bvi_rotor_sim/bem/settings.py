@@ -32,7 +32,12 @@ class BemSettings:
     blade_in_wake: str = "lifting_line"
     airfoil: str = "23012"
     free_wake: bool = True
-    max_iterations: int = 12
+    max_iterations: int = 12  # wake relaxations in an update() that starts from a prescribed wake
+    # Choice: an update() from an existing wake (the coupling passes of solve_rotor, re-solves)
+    # relaxes it this many times only: wake, blade response and trim then converge together in the
+    # coupling loop (which also requires the wake's own tolerance) instead of the wake converging
+    # in every pass against a blade response that is about to change.
+    iterations_per_pass: int = 3
     wake_relaxation: float = 0.5
     circulation_relaxation: float = 0.5  # under-relaxation of the trailing-edge jumps per sweep
     bem_sweeps: int = 3  # BEM sweeps (cheap: factorised systems) per wake relaxation
@@ -76,6 +81,7 @@ class BemSettings:
                   ("blade_core_chords", 0.0 <= self.blade_core_chords < 2.0, "in [0, 2)"),
                   ("sheet_core_factor", 0.0 <= self.sheet_core_factor <= 3.0, "in [0, 3]"),
                   ("max_iterations", self.max_iterations >= 1, ">= 1"),
+                  ("iterations_per_pass", self.iterations_per_pass >= 1, ">= 1"),
                   ("bem_sweeps", self.bem_sweeps >= 1, ">= 1"),
                   ("wake_relaxation", 0.0 < self.wake_relaxation <= 1.0, "in (0, 1]"),
                   ("circulation_relaxation", 0.0 < self.circulation_relaxation <= 1.0, "in (0, 1]"),
