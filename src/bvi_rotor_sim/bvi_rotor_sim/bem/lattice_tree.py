@@ -51,34 +51,56 @@ def _lattice_blocks(markers, gamma, block):
     return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, quad, a.shape[1]
 
 
-def _parents(cen, rad, mom, quad, index):
-    """Merge 2 x 2 children of a (qj, qs) node grid: centres, radii, dipole moments, quadrupole
-    tensors (shifted to the parent centre), child indices (-1: none)."""
-    qj, qs = index.shape
-    pj, ps = -(-qj // 2), -(-qs // 2)
-    child = np.full((pj, ps, 4), -1, dtype=np.int64)
-    c_sum = np.zeros((pj, ps, 3))
-    count = np.zeros((pj, ps))
-    m_sum = np.zeros((pj, ps, 3))
-    for dj in range(2):
-        for ds in range(2):
-            sj, ss = slice(dj, qj, 2), slice(ds, qs, 2)
-            nj_, ns_ = index[sj, ss].shape
-            child[:nj_, :ns_, 2 * dj + ds] = index[sj, ss]
-            c_sum[:nj_, :ns_] += cen[sj, ss]
-            m_sum[:nj_, :ns_] += mom[sj, ss]
-            count[:nj_, :ns_] += 1
-    c_par = c_sum / count[..., None]
-    r_par = np.zeros((pj, ps))
-    q_par = np.zeros((pj, ps, 3, 3))
-    for dj in range(2):
-        for ds in range(2):
-            sj, ss = slice(dj, qj, 2), slice(ds, qs, 2)
-            nj_, ns_ = index[sj, ss].shape
-            shift = cen[sj, ss] - c_par[:nj_, :ns_]
-            r_par[:nj_, :ns_] = np.maximum(r_par[:nj_, :ns_], np.linalg.norm(shift, axis=-1) + rad[sj, ss])
-            q_par[:nj_, :ns_] += quad[sj, ss] + shift[..., :, None] * mom[sj, ss][..., None, :]
-    return c_par, r_par, m_sum, q_par, child
+@nb.njit(cache=True)
+def _tree_levels(cen, rad, mom, quad):
+    """Leaves (qj, qs grid, flattened row-major) followed by every parent level (2 x 2 merges up to
+    one root): centres, radii, dipole moments, quadrupole tensors (shifted to the parent centre:
+    Q_p = sum Q_c + (c_c - c_p) (x) M_c), local child indices (-1: none). The root is the last node."""
+    qj, qs = rad.shape
+    total, a, b = qj * qs, qj, qs
+    while a * b > 1:
+        a, b = (a + 1) // 2, (b + 1) // 2
+        total += a * b
+    c_all = np.zeros((total, 3))
+    r_all = np.zeros(total)
+    m_all = np.zeros((total, 3))
+    q_all = np.zeros((total, 3, 3))
+    child = np.full((total, 4), -1, dtype=np.int64)
+    for j in range(qj):
+        for s in range(qs):
+            k = j * qs + s
+            c_all[k] = cen[j, s]
+            r_all[k] = rad[j, s]
+            m_all[k] = mom[j, s]
+            q_all[k] = quad[j, s]
+    base, a, b = 0, qj, qs
+    while a * b > 1:
+        pa, pb = (a + 1) // 2, (b + 1) // 2
+        top = base + a * b
+        for pj in range(pa):
+            for ps in range(pb):
+                p = top + pj * pb + ps
+                n = 0
+                for dj in range(2):
+                    for ds in range(2):
+                        j, s = 2 * pj + dj, 2 * ps + ds
+                        if j < a and s < b:
+                            k = base + j * b + s
+                            child[p, 2 * dj + ds] = k
+                            c_all[p] += c_all[k]
+                            m_all[p] += m_all[k]
+                            n += 1
+                c_all[p] /= n
+                for c in range(4):
+                    k = child[p, c]
+                    if k >= 0:
+                        d = c_all[k] - c_all[p]
+                        r_all[p] = max(r_all[p], np.sqrt((d * d).sum()) + r_all[k])
+                        for u in range(3):
+                            for v in range(3):
+                                q_all[p, u, v] += q_all[k, u, v] + d[u] * m_all[k, v]
+        base, a, b = top, pa, pb
+    return c_all, r_all, m_all, q_all, child
 
 
 class LatticeTree:
@@ -96,20 +118,17 @@ class LatticeTree:
                                                                 block)
             qj, qs = rad.shape
             seg_parts.append((a, b, g))
-            index = n_nodes + np.arange(qj * qs).reshape(qj, qs)
-            start = n_seg + per * np.arange(qj * qs)
-            nodes.append((cen.reshape(-1, 3), rad.ravel(), mom.reshape(-1, 3), quad.reshape(-1, 9),
-                          np.full((qj * qs, 4), -1), start, start + per))
-            n_nodes += qj * qs
+            cen, rad_all, mom, quad, child = _tree_levels(cen, rad, mom, quad)
+            k = rad_all.size
+            start = np.zeros(k, np.int64)
+            start[:qj * qs] = n_seg + per * np.arange(qj * qs)
+            stop = start.copy()
+            stop[:qj * qs] += per
+            nodes.append((cen, rad_all, mom, quad.reshape(-1, 9), np.where(child >= 0, child + n_nodes, -1),
+                          start, stop))
+            roots.append(n_nodes + k - 1)
+            n_nodes += k
             n_seg += a.shape[0]
-            while index.size > 1:
-                cen, rad, mom, quad, child = _parents(cen, rad, mom, quad, index)
-                k = rad.size
-                index = n_nodes + np.arange(k).reshape(rad.shape)
-                nodes.append((cen.reshape(-1, 3), rad.ravel(), mom.reshape(-1, 3), quad.reshape(-1, 9),
-                              child.reshape(-1, 4), np.zeros(k, np.int64), np.zeros(k, np.int64)))
-                n_nodes += k
-            roots.append(int(index.ravel()[0]))
         if direct is not None and len(direct[2]):
             a = np.asarray(direct[0], float).reshape(-1, 3)
             seg_parts.append((a, np.asarray(direct[1], float).reshape(-1, 3), np.asarray(direct[2], float).ravel()))
