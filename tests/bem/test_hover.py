@@ -1,7 +1,9 @@
 """Hover free wake at the default collective (coarse preset, 1 spiral; slow, ~2 min).
 
 Choice (stated in BemSettings.blade_core_chords): the wake velocity at the blade points uses a
-0.5 c Rankine core here, and the wake relaxation is 0.3; with the physical 0.1 c core the previous
+0.5 c Rankine core here, the wake relaxation is 0.3 and the TE jumps are under-relaxed (0.5, 3 sweeps;
+the forward-flight default of 1 sweep without under-relaxation does not settle in hover: d_wake
+0.13 -> 0.11 in 12 iterations, measured); with the physical 0.1 c core the previous
 blade's tip vortex, passing ~1 cm from the control points, makes the iteration oscillate and
 diverge from iteration 6-7 on (measured d_mu 0.05 -> 0.57, coarse).
 """
@@ -23,7 +25,8 @@ def hover():
 
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml")
     rotor = dataclasses.replace(BemRotor.from_case(case), freestream_velocity_m_s=(0.0, 0.0, 0.0))
-    st = BemSettings.coarse(blade_core_chords=0.5, wake_relaxation=0.3, max_iterations=12)
+    st = BemSettings.coarse(blade_core_chords=0.5, wake_relaxation=0.3, max_iterations=12, bem_sweeps=3,
+                            circulation_relaxation=0.5)
     kin = rigid_kinematics(rotor, st.n_azimuth, collective_rad=case.initial_controls_rad[0],
                            twist_rad=np.radians(case.twist_deg), precone_rad=case.precone_rad,
                            thrust_n=case.thrust_target_n)

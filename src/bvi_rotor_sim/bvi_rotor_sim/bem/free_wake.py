@@ -211,7 +211,9 @@ class FreeWakeInflow(InflowModel):
     def _wake_velocities(self):
         g, w, st = self.geometry, self.wake, self.settings
         n, nb = g.n_azimuth, self.rotor.n_blades
-        ages = np.unique(np.concatenate([np.arange(0, w.n_rings + 1, st.wake_velocity_stride), [w.n_rings]]))
+        young = np.arange(0, min(n, w.n_rings) + 1, st.wake_velocity_stride)
+        old = np.arange(young[-1], w.n_rings + 1, st.wake_velocity_stride_old)
+        ages = np.unique(np.concatenate([young, old, [w.n_rings]]))
         u = np.zeros_like(w.markers)
         for i in range(n // nb):
             steps = self._instant(i)

@@ -39,12 +39,20 @@ class BemSettings:
     # in every pass against a blade response that is about to change.
     iterations_per_pass: int = 3
     wake_relaxation: float = 0.5
-    circulation_relaxation: float = 0.5  # under-relaxation of the trailing-edge jumps per sweep
-    bem_sweeps: int = 3  # BEM sweeps (cheap: factorised systems) per wake relaxation
+    circulation_relaxation: float = 1.0  # under-relaxation of the trailing-edge jumps per sweep
+    # Choice: one BEM sweep per wake relaxation, TE jumps not under-relaxed. Measured (coarse preset,
+    # HART II-like descent): the same iteration counts as 3 sweeps at 0.5 (16 fresh, 9 re-solve),
+    # TE jumps within 0.2 % RMS and markers within 1.3 mm RMS of it, a third of the sweep cost.
+    # Hover (wake under the disc) needs 3 sweeps at 0.5 (tests/bem/test_hover.py).
+    bem_sweeps: int = 1
     # RMS change per iteration: wake markers (over R; 5e-3 R = 1 cm < the core) and TE jumps.
     tolerance: float = 5e-3
-    # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age.
+    # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age:
+    # wake_velocity_stride over the first revolution of age (where the blades meet the tip vortices),
+    # wake_velocity_stride_old beyond (choice: the older spirals lie >= 1 revolution behind and below
+    # the disc, smooth in age; a quarter fewer marker evaluations at 2 spirals).
     wake_velocity_stride: int = 2
+    wake_velocity_stride_old: int = 4
     # Choice: update() keeps the LU-factored blade systems while no blade node moved more than this
     # (chords) since they were factored; only the right-hand side (normals, body velocities, far
     # wake) is rebuilt. The matrix is invariant under rigid blade motion and elastic/control
@@ -64,7 +72,7 @@ class BemSettings:
     def coarse(cls, **kw):
         """Coarse preset for tests and the quick demo (selected explicitly, never silently)."""
         base = dict(n_chordwise_per_side=6, n_spanwise=8, n_azimuth=72, n_spirals=1,
-                    wake_velocity_stride=1)
+                    wake_velocity_stride=1, wake_velocity_stride_old=1)
         base.update(kw)
         return cls(**base)
 
@@ -87,6 +95,7 @@ class BemSettings:
                   ("circulation_relaxation", 0.0 < self.circulation_relaxation <= 1.0, "in (0, 1]"),
                   ("tolerance", self.tolerance > 0.0, "> 0"),
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
+                  ("wake_velocity_stride_old", self.wake_velocity_stride_old >= 1, ">= 1"),
                   ("refactor_tolerance_chords", 0.0 <= self.refactor_tolerance_chords <= 0.1, "in [0, 0.1]"),
                   ("far_factor", self.far_factor >= 2.0, ">= 2"),
                   ("far_field_ratio", self.far_field_ratio == 0 or self.far_field_ratio >= 2.0, "0 or >= 2"),

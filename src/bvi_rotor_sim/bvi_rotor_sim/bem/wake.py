@@ -85,10 +85,10 @@ class PeriodicWake:
         return np.stack([m[0, :-1], m[1, :-1], m[1, 1:], m[0, 1:]], axis=1)
 
     def relax(self, geometry, u_m_s, omega):
-        """One relaxation sweep; returns the RMS marker change over the radius.
+        """One relaxation sweep X <- X + omega (F(X) - X); returns the RMS of F(X) - X.
 
         Along each characteristic (fixed shed time), trapezoidal rule with the frozen velocities:
-        X(i, j+1) = X(i-1, j) + dt (V_inf + (u(i-1, j) + u(i, j+1)) / 2).
+        F(X)(i, j+1) = F(X)(i-1, j) + dt (V_inf + (u(i-1, j) + u(i, j+1)) / 2).
         """
         new = np.empty_like(self.markers)
         new[:, 0] = geometry.te_m
