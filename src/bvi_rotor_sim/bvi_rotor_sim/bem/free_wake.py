@@ -26,6 +26,10 @@ def settings_from_case(case, **overrides):
     """BemSettings from the case's bem_* fields (paper resolution in hart2_default.yaml)."""
     kw = dict(n_chordwise_per_side=int(case.bem_n_chordwise), n_spanwise=int(case.bem_n_spanwise),
               iterations_per_pass=int(case.bem_wake_iterations_per_pass),
+              # Choice: the first coupling pass (prescribed wake) relaxes twice as often, not to
+              # convergence: its blade response is about to change (coarse case: 25 wake iterations in
+              # all with 6 here, 31 with 12).
+              max_iterations=2 * int(case.bem_wake_iterations_per_pass),
               n_azimuth=int(case.n_azimuth), n_spirals=int(round(case.bem_n_wake_spirals)),
               core_radius_chords=float(case.bem_vortex_core_radius_m) / float(case.chord_m))
     if abs(case.bem_n_wake_spirals - round(case.bem_n_wake_spirals)) > 1e-9:
