@@ -7,6 +7,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -47,7 +48,8 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--noise-map-every", type=int, default=0, help="noise map every k revolutions (0 = default)")
     ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
     ap.add_argument("--controller-config", default="", help="controller YAML (default: the package's)")
-    ap.add_argument("--no-cache", action="store_true", help="regenerate the identification database")
+    ap.add_argument("--no-cache", action="store_true",
+                    help="regenerate the identification database and the baseline solution (databases/baselines/)")
     ap.add_argument("--inflow", choices=("free_wake", "uniform", "drees"), default="free_wake",
                     help="rotor wake model (only free_wake gives the surface pressure the acoustics needs)")
     ap.add_argument("--plant", choices=("rotor", "synthetic"), default="rotor",
@@ -105,6 +107,11 @@ def launch(args, case_file: Path, quick: bool) -> int:
         print(f"case file rejected: {exc}", file=sys.stderr)
         return 2
     env = isolated_env()
+    # One baseline solve shared by the rotor node, the controller and the workers (bvi_rotor_sim.baseline_cache);
+    # --no-cache: a fresh folder, shared within this run only.
+    from bvi_rotor_sim.baseline_cache import CACHE_ENV
+    env[CACHE_ENV] = (tempfile.mkdtemp(prefix="bvi_baselines_") if args.no_cache
+                      else str(ROOT / "databases" / "baselines"))
     t_start = time.perf_counter()
     bag = None
     if "recorder" in nodes and not args.no_bag:

@@ -106,6 +106,8 @@ class RotorPlant:
         self.include_baseline_residual = include_baseline_residual
         self._solve = solve or _default_solver()
         self._inflow_fn = inflow_fn
+        # The real rotor with the free wake shares its baseline with the other processes (baseline_cache).
+        self._shared_baseline = solve is None and inflow_fn is _default_inflow
         # Every case warm-starts from a copy of the same converged baseline wake: order-independent results,
         # ~10x cheaper than a fresh free wake (measured coarse case: 36-52 s against 624 s).
         self._baseline_inflow = None
@@ -130,9 +132,15 @@ class RotorPlant:
     def baseline(self) -> Baseline:
         """Uncontrolled solution, its torsion operator (Eq. 2 linearised about it) and the inverse."""
         if self._baseline is None:
-            inflow = self._inflow()
-            sol = self._solve(self.case, model=self.model, **inflow)
-            self._baseline_inflow = copy.deepcopy(inflow.get("inflow"))
+            if self._shared_baseline:
+                from bvi_rotor_sim.baseline_cache import solved_baseline
+                sol, inflow = solved_baseline(self.case, self.model, "free_wake", lambda: self._inflow_fn(self.case),
+                                              self._solve)
+                self._baseline_inflow = copy.deepcopy(inflow)
+            else:
+                inflow = self._inflow()
+                sol = self._solve(self.case, model=self.model, **inflow)
+                self._baseline_inflow = copy.deepcopy(inflow.get("inflow"))
             op = self._operator_fn(self.case, sol)
             inv = TorsionInverse(op, self.window, self.include_baseline_residual)
             self._baseline = Baseline(sol, op, inv)

@@ -112,12 +112,15 @@ class RotorSimNode:
         from bvi_rotor_sim.solver import solve_rotor
         self._fresh = True  # the next published revolution carries the new surface pressure
         t0 = time.perf_counter()
-        inflow = self._inflow()
         with interruptible():
-            solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
-                                   inflow=inflow)
-        if self.baseline is None:
-            self.baseline_inflow = copy.deepcopy(inflow)
+            if self.baseline is None:  # solved once per case, model and inflow for every process (cache folder)
+                from bvi_rotor_sim.baseline_cache import solved_baseline
+                solution, inflow = solved_baseline(self.case, self.model, self.p["inflow"], self._inflow,
+                                                   solve_rotor, log=self._log)
+                self.baseline_inflow = copy.deepcopy(inflow)
+            else:
+                solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
+                                       inflow=self._inflow())
         wall = time.perf_counter() - t0
         self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
                   f"{solution.thrust_n:.1f} N, {wall:.2f} s")

@@ -167,6 +167,17 @@ class FreeWakeInflow(InflowModel):
         return dict(steps=steps, centroid=pan.centroid, normal=pan.normal, v_b=v_b,
                     solver=MorinoSolver(b, c, cw, te_u, te_l))
 
+    def factor_systems(self):
+        """Build and LU-factor the blade systems of every instant at the current geometry (also
+        after unpickling a state stored without them, baseline_cache)."""
+        if self.geometry is None:
+            return
+        t0 = time.perf_counter()
+        self._systems = [self._bem_system(i) for i in range(self.geometry.n_azimuth // self.rotor.n_blades)]
+        self._factored_nodes = self.geometry.body.copy()
+        self.n_factorisations += len(self._systems)
+        self.factor_s += time.perf_counter() - t0
+
     def _bem_sweep(self):
         g, w, st, rotor = self.geometry, self.wake, self.settings, self.rotor
         n, p, ncap = g.n_azimuth, g.n_body, g.caps.shape[1]
@@ -176,11 +187,7 @@ class FreeWakeInflow(InflowModel):
             self.phi = np.zeros((n, npb))
             self.u_far = np.zeros((n, p, 3))
         if self._systems is None:
-            t0 = time.perf_counter()
-            self._systems = [self._bem_system(i) for i in range(n // nb)]
-            self._factored_nodes = g.body.copy()
-            self.n_factorisations += len(self._systems)
-            self.factor_s += time.perf_counter() - t0
+            self.factor_systems()
         for sysm in self._systems:
             steps = sysm["steps"]
             far = self._lattices([w.lattice(s, first_ring=1) for s in steps], self.blade_core_m)

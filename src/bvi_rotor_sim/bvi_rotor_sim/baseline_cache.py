@@ -1,0 +1,88 @@
+"""The converged uncontrolled solution and its inflow state, solved once and shared between processes.
+
+The rotor node, the controller's plant and every identification worker start from the same baseline.
+With a cache folder (argument, or the environment variable BVI_BASELINE_CACHE that `bvi.py` sets for
+the nodes it starts) the first process solves it under a file lock and the others wait and load it,
+instead of all solving it at once on the same cores. The key covers the whole case, the model, the
+inflow model and the rotor package's source code.
+"""
+import copy
+import dataclasses
+import fcntl
+import hashlib
+import json
+import os
+import pickle
+import time
+from pathlib import Path
+
+CACHE_ENV = "BVI_BASELINE_CACHE"
+_PACKAGE = Path(__file__).resolve().parent
+_NOT_CACHED = ("_systems", "_factored_nodes", "progress")  # LU factors (rebuilt on load), callbacks
+
+
+def code_hash() -> str:
+    """sha256 of bvi_rotor_sim's Python sources (a code change invalidates every cached baseline)."""
+    h = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        h.update(path.relative_to(_PACKAGE).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def baseline_key(case, model: str, inflow_name: str) -> str:
+    c = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(case).items() if k != "source"}
+    blob = json.dumps({"case": c, "model": model, "inflow": inflow_name, "code": code_hash()},
+                      sort_keys=True, default=str)
+    return f"baseline-{model}-{inflow_name}-" + hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def _portable(inflow):
+    """A shallow copy without the LU factors and callbacks (the factors are rebuilt in one pass)."""
+    out = copy.copy(inflow)
+    for name in _NOT_CACHED:
+        if hasattr(out, name):
+            setattr(out, name, None)
+    return out
+
+
+def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cache_dir=None, log=print):
+    """(solution, inflow) of the uncontrolled case: solve(case, model=, inflow=make_inflow()), or the
+    cached result for the same key. The returned inflow is the converged state (LU factors rebuilt)."""
+    cache_dir = cache_dir or os.environ.get(CACHE_ENV) or None
+    if cache_dir is None:
+        inflow = make_inflow()
+        return solve(case, model=model, inflow=inflow), inflow
+    folder = Path(cache_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    key = baseline_key(case, model, inflow_name)
+    path = folder / f"{key}.pkl"
+    with open(folder / f"{key}.lock", "w") as lock:
+        t0 = time.perf_counter()
+        fcntl.flock(lock, fcntl.LOCK_EX)  # one process solves; the others wait here, then load
+        waited = time.perf_counter() - t0
+        if path.exists():
+            try:
+                with open(path, "rb") as fh:
+                    stored = pickle.load(fh)
+                if stored.get("key") == key:
+                    inflow = stored["inflow"]
+                    if hasattr(inflow, "factor_systems"):
+                        inflow.factor_systems()
+                    log(f"baseline: loaded {path} (waited {waited:.1f} s for the lock)")
+                    return stored["solution"], inflow
+                log(f"baseline: {path} holds key {stored.get('key')!r}, not {key!r}: solving again")
+            except (OSError, EOFError, pickle.UnpicklingError, AttributeError, KeyError) as exc:
+                log(f"baseline: {path} unreadable ({type(exc).__name__}: {exc}): solving again")
+        inflow = make_inflow()
+        solution = solve(case, model=model, inflow=inflow)
+        inflow = _portable(inflow)
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        with open(tmp, "wb") as fh:
+            pickle.dump({"key": key, "solution": solution, "inflow": inflow}, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+        if hasattr(inflow, "factor_systems"):
+            inflow.factor_systems()  # as the loading processes do: the same state everywhere
+        log(f"baseline: solved and stored {path}")
+        return solution, inflow
+

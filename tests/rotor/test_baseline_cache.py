@@ -1,0 +1,105 @@
+"""Shared baseline (bvi_rotor_sim.baseline_cache): solved once, loaded identically, keyed, locked."""
+import multiprocessing
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bvi_rotor_sim.baseline_cache import baseline_key, solved_baseline
+from bvi_rotor_sim.case import load_case
+from bvi_rotor_sim.inflow import UniformInflow
+from bvi_rotor_sim.solver import solve_rotor
+
+ROOT = Path(__file__).resolve().parents[2]
+CASE = ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml"
+
+
+def _counting_solve(log_path):
+    def solve(case, model, inflow):
+        with open(log_path, "a") as fh:
+            fh.write("solve\n")
+        return solve_rotor(case, model=model, inflow=inflow)
+    return solve
+
+
+def _worker(cache_dir, log_path, out_path):
+    case = load_case(CASE)
+    sol, _ = solved_baseline(case, "torsion_only", "uniform", lambda: UniformInflow(case), _counting_solve(log_path),
+                             cache_dir=cache_dir, log=lambda _: None)
+    np.save(out_path, sol.cn_m2)
+
+
+def test_second_call_loads_the_same_solution(tmp_path):
+    case = load_case(CASE)
+    log = tmp_path / "solves.txt"
+    make = lambda: UniformInflow(case)
+    first, _ = solved_baseline(case, "torsion_only", "uniform", make, _counting_solve(log), cache_dir=tmp_path)
+    second, inflow = solved_baseline(case, "torsion_only", "uniform", make, _counting_solve(log), cache_dir=tmp_path)
+    assert log.read_text().count("solve") == 1
+    np.testing.assert_array_equal(first.cn_m2, second.cn_m2)
+    np.testing.assert_array_equal(first.state["q"], second.state["q"])
+    assert isinstance(inflow, UniformInflow)
+
+
+def test_key_covers_case_model_and_inflow(tmp_path):
+    case = load_case(CASE)
+    other = type(case)(**{**case.__dict__, "thrust_target_n": case.thrust_target_n + 1.0})
+    keys = {baseline_key(case, "torsion_only", "uniform"), baseline_key(other, "torsion_only", "uniform"),
+            baseline_key(case, "full", "uniform"), baseline_key(case, "torsion_only", "free_wake")}
+    assert len(keys) == 4
+    # A file holding another key is not trusted: solved again.
+    log = tmp_path / "solves.txt"
+    make = lambda: UniformInflow(case)
+    solved_baseline(case, "torsion_only", "uniform", make, _counting_solve(log), cache_dir=tmp_path)
+    path = tmp_path / f"{baseline_key(case, 'torsion_only', 'uniform')}.pkl"
+    stored = pickle.loads(path.read_bytes())
+    stored["key"] = "baseline-something-else"
+    path.write_bytes(pickle.dumps(stored))
+    solved_baseline(case, "torsion_only", "uniform", make, _counting_solve(log), cache_dir=tmp_path)
+    assert log.read_text().count("solve") == 2
+
+
+def test_concurrent_processes_solve_once(tmp_path):
+    """Three processes at once: one solves under the lock, the others wait and load the same result."""
+    log = tmp_path / "solves.txt"
+    ctx = multiprocessing.get_context("spawn")
+    procs = [ctx.Process(target=_worker, args=(str(tmp_path / "cache"), str(log), str(tmp_path / f"cn{k}.npy")))
+             for k in range(3)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(120)
+        assert p.exitcode == 0
+    assert log.read_text().count("solve") == 1
+    ref = np.load(tmp_path / "cn0.npy")
+    for k in (1, 2):
+        np.testing.assert_array_equal(np.load(tmp_path / f"cn{k}.npy"), ref)
+
+
+@pytest.mark.slow
+def test_free_wake_state_round_trip(tmp_path):
+    """A free-wake inflow stored without its LU factors and loaded (factors rebuilt) continues exactly
+    like the process that solved it."""
+    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
+    from bvi_rotor_sim.bem.rigid import rigid_kinematics
+    from bvi_rotor_sim.bem.settings import BemRotor, BemSettings
+
+    case = load_case(CASE)
+    rotor = BemRotor.from_case(case)
+    st = BemSettings.coarse(max_iterations=2, iterations_per_pass=1)
+    kin = lambda coll: rigid_kinematics(rotor, st.n_azimuth, collective_rad=np.radians(coll),
+                                        twist_rad=np.radians(-8.0), thrust_n=3300.0)
+
+    def solve(case, model, inflow):
+        inflow.update(kin(4.5))
+        return "solution"
+
+    make = lambda: FreeWakeInflow(rotor, st)
+    _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    _, loaded = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    assert loaded is not solved and loaded._systems is not None
+    solved.update(kin(4.7))
+    loaded.update(kin(4.7))
+    np.testing.assert_array_equal(solved.wake.mu, loaded.wake.mu)
+    np.testing.assert_array_equal(solved.surface_pressure().pressure_pa, loaded.surface_pressure().pressure_pa)
