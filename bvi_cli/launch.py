@@ -24,9 +24,11 @@ PARAMS = {
     "controller": ROOT / "src/bvi_atr_controller/config/bvi_atr_controller.params.yaml",
     "workers": ROOT / "src/bvi_atr_controller/config/bvi_worker.params.yaml",
 }
-# --quick: a smaller identification design (each input alone at +-0.2 deg, 2 combined cases) and a
+# --quick: the first torsion coordinate only (4 controls instead of 8), a smaller identification design
+# (each input alone at +-0.2 deg, 2 combined cases: 10 coarse free-wake re-solves of ~25 s) and a
 # coarser noise map; everything else as configured.
-QUICK_CONTROLLER_OVERRIDES = {"identification.amplitudes_deg": [0.2], "identification.n_combined": 2}
+QUICK_CONTROLLER_OVERRIDES = {"window.n_coordinates": 1, "identification.amplitudes_deg": [0.2],
+                              "identification.n_combined": 2}
 
 
 def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
