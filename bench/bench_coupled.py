@@ -26,7 +26,7 @@ def _peak_rss_gib():
 
 def _wake_log(fw, label):
     def log(h):
-        print(f"[{label}] wake iteration {len(fw.history)}: d_mu {h['d_mu']:.2e} d_wake {h['d_wake']:.2e} "
+        print(f"[{label}] wake iteration {len(fw.history)}: d_mu {h['d_mu']:.2e} d_wake {h['d_wake']:.2e} (older spirals {h['d_wake_old']:.2e}) "
               f"(sweeps {h['bem_s']:.1f} s, wake {h['wake_s']:.1f} s)", flush=True)
     return log
 

@@ -102,10 +102,10 @@ class FreeWakeInflow(InflowModel):
                 self._bem_sweep()
             t2 = time.perf_counter()
             dmu = _rel_rms(self.wake.mu - mu_old, self.wake.mu)
-            dx = 0.0
+            dx = dx_old = 0.0
             if st.free_wake:
-                dx = self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation) / rotor.radius_m
-            self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx),
+                dx, dx_old = np.array(self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation)) / rotor.radius_m
+            self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx), d_wake_old=float(dx_old),
                                      wall_s=time.perf_counter() - t0, bem_s=t2 - t1,
                                      wake_s=time.perf_counter() - t2))
             if self.progress:

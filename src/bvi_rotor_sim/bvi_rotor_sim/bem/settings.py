@@ -46,6 +46,10 @@ class BemSettings:
     # Hover (wake under the disc) needs 3 sweeps at 0.5 (tests/bem/test_hover.py).
     bem_sweeps: int = 1
     # RMS change per iteration: wake markers (over R; 5e-3 R = 1 cm < the core) and TE jumps.
+    # Choice: the markers' change is taken over the first revolution of wake age, the wake that
+    # passes the blades and sets the miss distances; the older spirals (reported as d_wake_old)
+    # drift 5-8x more per iteration and would take ~2x the iterations (measured: coarse grid,
+    # 2 spirals, descent: first revolution below 5e-3 after 15 iterations, the whole wake after 27).
     tolerance: float = 5e-3
     # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age:
     # wake_velocity_stride over the first revolution of age (where the blades meet the tip vortices),

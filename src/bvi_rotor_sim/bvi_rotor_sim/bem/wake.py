@@ -85,7 +85,8 @@ class PeriodicWake:
         return np.stack([m[0, :-1], m[1, :-1], m[1, 1:], m[0, 1:]], axis=1)
 
     def relax(self, geometry, u_m_s, omega):
-        """One relaxation sweep X <- X + omega (F(X) - X); returns the RMS of F(X) - X.
+        """One relaxation sweep X <- X + omega (F(X) - X); returns the RMS of F(X) - X over the
+        first revolution of wake age and over the older spirals (0 with one spiral).
 
         Along each characteristic (fixed shed time), trapezoidal rule with the frozen velocities:
         F(X)(i, j+1) = F(X)(i-1, j) + dt (V_inf + (u(i-1, j) + u(i, j+1)) / 2).
@@ -97,7 +98,9 @@ class PeriodicWake:
                 self.v_inf + 0.5 * (np.roll(u_m_s[:, j], 1, axis=0) + u_m_s[:, j + 1])))
         delta = new - self.markers
         self.markers = self.markers + omega * delta
-        return float(np.sqrt((delta ** 2).sum(-1).mean()))
+        d2 = (delta ** 2).sum(-1)
+        young = min(self.n, self.n_rings) + 1
+        return float(np.sqrt(d2[:, :young].mean())), float(np.sqrt(d2[:, young:].mean())) if young < d2.shape[1] else 0.0
 
     def tip_path_m(self, step=0):
         """Tip-vortex path of blade 1 (the tip node markers over age) at the given step."""
