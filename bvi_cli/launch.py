@@ -24,10 +24,11 @@ PARAMS = {
     "controller": ROOT / "src/bvi_atr_controller/config/bvi_atr_controller.params.yaml",
     "workers": ROOT / "src/bvi_atr_controller/config/bvi_worker.params.yaml",
 }
-# --quick: the first torsion coordinate only (4 controls instead of 8), a smaller identification design
-# (each input alone at +-0.2 deg, 2 combined cases: 10 coarse free-wake re-solves of ~25 s) and a
-# coarser noise map; everything else as configured.
-QUICK_CONTROLLER_OVERRIDES = {"window.n_coordinates": 1, "identification.amplitudes_deg": [0.2],
+# --quick: J weighs BPF 6-9 only (z keeps the contract's 6-17, but the coarse case's 72 steps carry BPF
+# content up to 72 / (2 x 4) = 9: above that z is solver noise), a smaller identification design (each
+# input alone at +-0.2 deg, 2 combined cases: 19 coarse free-wake re-solves of ~10 s) and a coarser
+# noise map; everything else as configured.
+QUICK_CONTROLLER_OVERRIDES = {"weights.wz_per_db2": [1.0] * 4 + [0.0] * 8, "identification.amplitudes_deg": [0.2],
                               "identification.n_combined": 2}
 
 
@@ -51,7 +52,7 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
     ap.add_argument("--controller-config", default="", help="controller YAML (default: the package's)")
     ap.add_argument("--no-cache", action="store_true",
-                    help="regenerate the identification database and the baseline solution (databases/baselines/)")
+                    help="regenerate the identification database and the baseline solution (cache/baselines/)")
     ap.add_argument("--inflow", choices=("free_wake", "uniform", "drees"), default="free_wake",
                     help="rotor wake model (only free_wake gives the surface pressure the acoustics needs)")
     ap.add_argument("--plant", choices=("rotor", "synthetic"), default="rotor",
@@ -113,7 +114,7 @@ def launch(args, case_file: Path, quick: bool) -> int:
     # --no-cache: a fresh folder, shared within this run only.
     from bvi_rotor_sim.baseline_cache import CACHE_ENV
     env[CACHE_ENV] = (tempfile.mkdtemp(prefix="bvi_baselines_") if args.no_cache
-                      else str(ROOT / "databases" / "baselines"))
+                      else str(ROOT / "cache" / "baselines"))
     t_start = time.perf_counter()
     bag = None
     if "recorder" in nodes and not args.no_bag:

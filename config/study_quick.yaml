@@ -3,8 +3,8 @@ case: src/bvi_rotor_sim/config/hart2_coarse.yaml
 bag_root: bags/study_quick
 case_overrides: {}               # dotted keys of the case YAML (a generated case under <bag_root>/ is then run)
 workers: 2
-controller_overrides:            # first torsion coordinate only, each input alone at +-0.2 deg, 2 combined cases (as `demo --quick`)
-  window.n_coordinates: 1
+controller_overrides:            # each input alone at +-0.2 deg, 2 combined cases (as `demo --quick`)
+  weights.wz_per_db2: [1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # BPF 6-9 only: the coarse case's 72 steps carry BPF content up to 72 / (2 x 4) = 9
   identification.amplitudes_deg: [0.2]
   identification.n_combined: 2
 stages:

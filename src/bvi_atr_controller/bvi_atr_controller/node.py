@@ -177,7 +177,14 @@ class ControllerNode:
         done = result.converged or result.control_step >= self.max_steps
         self._status(result.state if not done or result.converged else "step_limit", result.message, result)
         if result.rejected:
+            self.rejections = getattr(self, "rejections", 0) + 1
+            if self.rejections >= MAX_REJECTIONS:  # a persistent mismatch, not a glitch: stop, name it
+                self._status("fault", f"{self.rejections} measurements in a row rejected: {result.message}")
+                print(f"bvi_atr_controller: {self.rejections} measurements in a row rejected: {result.message}",
+                      file=sys.stderr, flush=True)
+                self.exit_code, self.finished = 1, True
             return
+        self.rejections = 0
         self._command(result)
         self.final_pending = done
 
@@ -206,6 +213,9 @@ class ControllerNode:
 
     def destroy_node(self):
         self.node.destroy_node()
+
+
+MAX_REJECTIONS = 5  # consecutive rejected measurements (NaN, wrong length) before the controller faults
 
 
 def main(argv=None) -> int:

@@ -8,6 +8,7 @@ import copy
 import dataclasses
 import hashlib
 import json
+import warnings
 from dataclasses import dataclass
 
 
@@ -15,6 +16,9 @@ import numpy as np
 
 from .harmonics import WindowSpec, check_u
 from .inverse import TorsionInverse
+
+
+_WARNED = set()  # (n_azimuth, z harmonics) already warned about
 
 
 class PlantError(RuntimeError):
@@ -69,6 +73,13 @@ def acoustic_outputs(case, solution, mic_position_m, z_harmonics=(6, 17), upsamp
     src = AcousticSource.from_surface(solution.surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
                                       case.speed_of_sound_m_s, case.density_kg_m3)
     sig = compute_pressure(src, np.asarray(mic_position_m, dtype=float).reshape(1, 3), upsample=upsample)
+    above = [k for k in range(z_harmonics[0], z_harmonics[1] + 1) if k > sig.source_bandwidth_harmonic]
+    if above and (src.n_azimuth, tuple(z_harmonics)) not in _WARNED:  # they carry solver noise, not BVI
+        _WARNED.add((src.n_azimuth, tuple(z_harmonics)))
+        warnings.warn(f"outputs.bpf_harmonics {list(z_harmonics)}: harmonics {above} lie above the source bandwidth "
+                      f"of this case, N_psi / (2 N_b) = {sig.source_bandwidth_harmonic:g} BPF harmonics "
+                      f"({src.n_azimuth} azimuth steps): give them zero weight (weights.wz_per_db2) or use a finer "
+                      f"case", RuntimeWarning, stacklevel=2)
     harmonics, spl = bpf_harmonics(sig, case.n_blades)
     h = list(np.asarray(harmonics))
     want = list(range(z_harmonics[0], z_harmonics[1] + 1))
@@ -157,19 +168,20 @@ class RotorPlant:
         return self.baseline.inverse
 
     def evaluate(self, u_rad) -> PlantOutput:
-        """Rotor + acoustics for u; u = 0 is the uncontrolled baseline (no torque, the baseline solution reused)."""
+        """Rotor + acoustics for u. Choice: u = 0 is re-solved from the baseline like every other u (same
+        warm start and iteration path; the fresh baseline differs by the free wake's convergence noise,
+        up to 0.3 dB at BPF 6-11 on the coarse case, as large as the effect of 0.2 deg of twist)."""
         u = check_u(u_rad, self.window)
         base = self.baseline
-        if not np.any(u):
-            if base.output is None:
-                z, bvispl, oaspl = self._outputs(base.solution)
-                base.output = PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl,
-                                          np.zeros((2, base.inverse.n_psi)), base.solution)
+        if not np.any(u) and base.output is not None:
             return base.output
         torque = base.inverse.torque_nm(u)
         sol = self._solve(self.case, model=self.model, torque_nm=torque, initial=base.solution, **self._inflow())
         z, bvispl, oaspl = self._outputs(sol)
-        return PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl, torque, sol)
+        out = PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl, torque, sol)
+        if not np.any(u):
+            base.output = out
+        return out
 
     def __call__(self, u_rad):
         return self.evaluate(u_rad).z_db

@@ -170,6 +170,8 @@ class RotorSimNode:
         spin(0.0)
         self.solution, wall = self._solve(None)
         self.baseline = self.solution
+        if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)
+            self.solution, wall = self._solve(np.zeros((2, self.case.n_azimuth)))
         end = time.monotonic() + self.p["wait_for_subscribers_s"]
         while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \
                 and time.monotonic() < end:
