@@ -1,8 +1,8 @@
 """`bvi.py demo --quick` on the real cores (rotor simulator with the free-wake BEM, FW-H acoustics,
 identification farmed to two workers, multicyclic control), then the bag it wrote read back.
 
-Slow: its wall time is that of the coarse free-wake solves (identification cases + control steps);
-it runs when BVI_RUN_CLOSED_LOOP=1 (the plumbing of the same processes is covered in test_loop.py).
+Slow (about 3 min on 2 cores from a fresh clone: the shared baseline solve, 19 coarse free-wake
+identification cases of ~10 s on two workers, a few control steps); BVI_SKIP_CLOSED_LOOP=1 skips it.
 """
 import json
 import os
@@ -15,8 +15,7 @@ from tests.conftest import requires_ros
 from tests.ros.helpers import CONTRACT, ROOT, counts_mcap_ros2, counts_rosbags, rerun_mcap_check
 
 pytestmark = [requires_ros, pytest.mark.ros, pytest.mark.slow,
-              pytest.mark.skipif(os.environ.get("BVI_RUN_CLOSED_LOOP") != "1",
-                                 reason="set BVI_RUN_CLOSED_LOOP=1: minutes to hours, set by the free-wake solve time")]
+              pytest.mark.skipif(os.environ.get("BVI_SKIP_CLOSED_LOOP") == "1", reason="BVI_SKIP_CLOSED_LOOP=1")]
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +24,7 @@ def demo(tmp_path_factory):
     bag = tmp / "bag"
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     env.setdefault("ROS_DOMAIN_ID", "42")
-    limit_s = int(os.environ.get("BVI_CLOSED_LOOP_TIMEOUT_S", "7200"))
+    limit_s = int(os.environ.get("BVI_CLOSED_LOOP_TIMEOUT_S", "1800"))
     r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "demo", "--quick", "--bag", str(bag), "--timeout-s",
                         str(limit_s)], env=env, capture_output=True, text=True, timeout=limit_s + 300)
     (tmp / "demo.log").write_text(r.stdout + r.stderr)
@@ -41,7 +40,10 @@ def test_quick_demo_runs_and_reduces_the_cost(demo):
         assert key in s, s
     # the law minimises J: the settled final command has a lower J than the uncontrolled first step
     assert s["final_cost"] < s["cost_history"][0], s
-    assert "control step 1" in demo["out"] and "identification case" in demo["out"]
+    # and that lowers BVI noise at the controller microphone (measured: -1.5 dB, u 0.1-0.3 deg)
+    assert s["final_bvispl_db"] < s["baseline_bvispl_db"] - 0.3, s
+    assert "control step 1" in demo["out"]
+    assert "identification case" in demo["out"] or "database cached" in demo["out"]  # cache/identification/
 
 
 def test_quick_demo_bag_read_back(demo):

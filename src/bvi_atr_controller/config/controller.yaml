@@ -8,7 +8,7 @@ outputs:
   bpf_harmonics: [6, 17]      # z = SPL (dB) of BPF harmonics 6..17 at the controller microphone (12 values)
 weights:                      # J = z'Wz z + u'Wu u; scalar or a list of diagonal values
   wz_per_db2: 1.0
-  wu_per_rad2: 1.0e8          # about 3.0e4 per deg^2: keeps u near the paper's 0.1-0.3 deg with |T| ~ 1e3 dB/rad; tune after identification
+  wu_per_rad2: 1.0e7           # tuned on the identified T of the coarse free-wake rotor (|T| ~ 150 dB/rad at BPF 6-9): u settles at 0.1-0.3 deg as in the paper's Table 2 (demo --quick: BVISPL -1.5 dB at the mic); 1e8 kept u below 0.03 deg (-0.15 dB)
 convergence:
   du_tol_rad: 1.0e-5          # |u_n - u_(n-1)| (2-norm), about 5.7e-4 deg
   dj_tol_rel: 1.0e-3          # |J_n - J_(n-1)| / J_(n-1)
