@@ -133,10 +133,11 @@ def test_report_from_synthetic_bags(tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.slow
-@pytest.mark.skipif(os.environ.get("BVI_RUN_STUDY") != "1",
-                    reason="set BVI_RUN_STUDY=1: the free-wake closed loops take far longer than CI's budget")
+@pytest.mark.skipif(os.environ.get("BVI_SKIP_STUDY") == "1", reason="BVI_SKIP_STUDY=1")
 def test_quick_study_end_to_end(tmp_path):
-    """`bvi.py study --quick` through the ROS system: every figure and table, finite numbers."""
+    """`bvi.py study --quick` through the ROS system: every figure and table, finite numbers, and the
+    closed loops lower BVISPL at the controller microphone with tip twist under 1 deg peak-to-peak
+    (about 3 min after tests/ros/test_closed_loop.py has filled cache/; 6 min from nothing)."""
     out = tmp_path / "report"
     log = tmp_path / "study.log"
     with open(log, "w") as fh:
@@ -157,3 +158,5 @@ def test_quick_study_end_to_end(tmp_path):
     for stage in ("control_torsion_only", "control_full"):
         assert np.all(np.isfinite(list(numbers[stage]["u_deg"].values())))
         assert np.isfinite(numbers[stage]["tip_torsion_difference_p2p_deg"])
+        assert numbers[stage]["tip_torsion_difference_p2p_deg"] < 1.0, numbers[stage]
+        assert numbers[stage]["controlled"]["mic_bvispl_db"] < numbers[stage]["uncontrolled"]["mic_bvispl_db"]
