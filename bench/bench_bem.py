@@ -73,7 +73,7 @@ def run(quick: bool = True):
     ]
     rows += _tree_rows(quick)
     # Coarse free wake: a solve from scratch, then a re-solve from it after a 0.2 deg collective change.
-    st = BemSettings.coarse(max_iterations=30)
+    st = BemSettings.coarse(max_iterations=30, iterations_per_pass=30)  # both updates to convergence
     fw = FreeWakeInflow(ROTOR, st)
     t0 = time.perf_counter()
     fw.update(_kin(72))
@@ -124,16 +124,18 @@ def _tree_rows(quick):
     if quick:
         tgt = tgt[::8]
     core = max(st.core_radius_chords, 2 * np.pi * ROTOR.radius_m / st.n_azimuth / ROTOR.chord_m) * ROTOR.chord_m
-    direct = LatticeTree(lats, core, far_ratio=0.0)
+    from bvi_rotor_sim.bem.biot_savart import lattice_segments
+    direct = SegmentSet(*(np.concatenate(x) for x in zip(*[lattice_segments(m, g) for m, g in lats])), core)
     tree = LatticeTree(lats, core, block=(st.block_ages, st.block_span), far_ratio=st.far_field_ratio)
     direct.velocity(tgt[:4]), tree.velocity(tgt[:4])
     t_direct = _median_time(lambda: direct.velocity(tgt), 1 if quick else 3)
     t_tree = _median_time(lambda: tree.velocity(tgt), 3)
     ref = direct.velocity(tgt)
     err = np.sqrt(((tree.velocity(tgt) - ref) ** 2).sum(1).mean() / (ref ** 2).sum(1).mean())
-    evals = tgt.shape[0] * direct.segments.n
+    evals = tgt.shape[0] * direct.n
     return [dict(name="wake_direct_fast_kernel", value=evals / t_direct / 1e9, unit="G eval/s",
-                 note=f"default wake instant: {tgt.shape[0]} markers x {direct.segments.n} segments"),
+                 note=f"every segment direct (SegmentSet): default wake instant, {tgt.shape[0]} markers x "
+                      f"{direct.n} segments"),
             dict(name="wake_tree_speedup", value=t_direct / t_tree, unit="x",
                  note=f"tree code ({st.block_ages}x{st.block_span}-ring leaves, dipole + quadrupole, ratio "
                       f"{st.far_field_ratio:g}) vs direct, side by side; {t_tree:.3f} s per instant"),

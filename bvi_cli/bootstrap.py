@@ -186,6 +186,10 @@ def runtime_env(base=None) -> dict:
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     # Several node processes share 2 cores: BLAS threads per process oversubscribe (measured 2-3x slower).
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    # numba's cache=True misses edits of a jitted function inlined from another file (a stale kernel ran
+    # the old code, seen): one cache folder per state of the numerical sources, so an edit recompiles.
+    sources = sorted((ROOT / "src").glob("*/*/**/*.py"))
+    env.setdefault("NUMBA_CACHE_DIR", str(ROOT / "cache" / "numba" / _digest(sources)[:16]))
     env["BVI_IN_ENV"] = "1"
     return env
 

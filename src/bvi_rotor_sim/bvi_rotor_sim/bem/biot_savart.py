@@ -92,26 +92,32 @@ def segment_block_sum(px, py, pz, k0, k1, ax, ay, az, r0x, r0y, r0z, g4pi, core2
     sy = 0.0
     sz = 0.0
     for b0 in range(k0, k1, _BLOCK):
+        b1 = min(b0 + _BLOCK, k1)
+        # views from 0: indices provably >= 0, so numba adds no wraparound checks and LLVM vectorises
+        # (indexing ax[k] from an arbitrary k0 ran 2-4x slower, measured)
+        xa, ya, za = ax[b0:b1], ay[b0:b1], az[b0:b1]
+        xr, yr, zr = r0x[b0:b1], r0y[b0:b1], r0z[b0:b1]
+        gk, ck = g4pi[b0:b1], core2l2[b0:b1]
         bx = np.float32(0.0)
         by = np.float32(0.0)
         bz = np.float32(0.0)
-        for k in range(b0, min(b0 + _BLOCK, k1)):
-            r1x = px - ax[k]
-            r1y = py - ay[k]
-            r1z = pz - az[k]
-            r2x = r1x - r0x[k]
-            r2y = r1y - r0y[k]
-            r2z = r1z - r0z[k]
+        for k in range(b1 - b0):
+            r1x = px - xa[k]
+            r1y = py - ya[k]
+            r1z = pz - za[k]
+            r2x = r1x - xr[k]
+            r2y = r1y - yr[k]
+            r2z = r1z - zr[k]
             cx = r1y * r2z - r1z * r2y
             cy = r1z * r2x - r1x * r2z
             cz = r1x * r2y - r1y * r2x
             c2 = cx * cx + cy * cy + cz * cz
             q1 = r1x * r1x + r1y * r1y + r1z * r1z + eps
             q2 = r2x * r2x + r2y * r2y + r2z * r2z + eps
-            den = max(c2, core2l2[k]) + eps
-            d1 = r0x[k] * r1x + r0y[k] * r1y + r0z[k] * r1z
-            d2 = r0x[k] * r2x + r0y[k] * r2y + r0z[k] * r2z
-            kk = g4pi[k] * (d1 / np.sqrt(q1) - d2 / np.sqrt(q2)) / den
+            den = max(c2, ck[k]) + eps
+            d1 = xr[k] * r1x + yr[k] * r1y + zr[k] * r1z
+            d2 = xr[k] * r2x + yr[k] * r2y + zr[k] * r2z
+            kk = gk[k] * (d1 / np.sqrt(q1) - d2 / np.sqrt(q2)) / den
             bx += kk * cx
             by += kk * cy
             bz += kk * cz

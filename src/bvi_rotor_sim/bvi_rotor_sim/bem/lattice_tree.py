@@ -12,6 +12,7 @@ from .biot_savart import _INV_4PI, SegmentSet, _fill_all, segment_block_sum
 
 _STACK = 512  # traversal stack per target: roots + 3 x depth entries
 _CHUNK = 32  # targets per parallel task (one stack allocation each)
+_NEAR = 2048  # near leaves collected per target, merged into contiguous segment runs before summing
 
 
 def _lattice_blocks(markers, gamma, block):
@@ -195,6 +196,8 @@ def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, child, s
     n = tx.size
     for chunk in nb.prange((n + _CHUNK - 1) // _CHUNK):
         stack = np.empty(_STACK, dtype=np.int64)
+        near0 = np.empty(_NEAR, dtype=np.int64)
+        near1 = np.empty(_NEAR, dtype=np.int64)
         for i in range(chunk * _CHUNK, min(n, (chunk + 1) * _CHUNK)):
             px = tx[i]
             py = ty[i]
@@ -203,6 +206,7 @@ def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, child, s
             sy = 0.0
             sz = 0.0
             top = 0
+            n_near = 0
             for r in range(roots.size):
                 stack[top] = roots[r]
                 top += 1
@@ -219,16 +223,36 @@ def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, child, s
                     sy += uy
                     sz += uz
                 elif child[node, 0] < 0 and child[node, 1] < 0 and child[node, 2] < 0 and child[node, 3] < 0:
-                    bx, by, bz = segment_block_sum(px, py, pz, seg0[node], seg1[node],
-                                                   ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
-                    sx += bx
-                    sy += by
-                    sz += bz
+                    if n_near < _NEAR:
+                        near0[n_near] = seg0[node]
+                        near1[n_near] = seg1[node]
+                        n_near += 1
+                    else:
+                        bx, by, bz = segment_block_sum(px, py, pz, seg0[node], seg1[node],
+                                                       ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
+                        sx += bx
+                        sy += by
+                        sz += bz
                 else:
                     for c in range(4):
                         if child[node, c] >= 0:
                             stack[top] = child[node, c]
                             top += 1
+            if n_near > 0:  # adjacent leaves hold adjacent segments: long runs vectorise, 24-segment leaves do not
+                order = np.argsort(near0[:n_near])
+                k0 = near0[order[0]]
+                k1 = near1[order[0]]
+                for q in range(1, n_near + 1):
+                    if q < n_near and near0[order[q]] == k1:
+                        k1 = near1[order[q]]
+                        continue
+                    bx, by, bz = segment_block_sum(px, py, pz, k0, k1, ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
+                    sx += bx
+                    sy += by
+                    sz += bz
+                    if q < n_near:
+                        k0 = near0[order[q]]
+                        k1 = near1[order[q]]
             out[i, 0] = sx
             out[i, 1] = sy
             out[i, 2] = sz
