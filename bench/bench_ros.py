@@ -150,24 +150,29 @@ def _farm(n_workers, plant="synthetic"):
 
 
 def _physics_step_s(repeats):
-    """Physics of one control step that runs today: a warm rotor solve with torques (uniform inflow,
-    default case) + F1A at the microphones (default-size synthetic blade surface)."""
+    """Physics of one control step of `demo --quick`: the coarse free-wake re-solve with torques from the
+    converged baseline (cache/baselines, solved once) + F1A at the microphones from its surface pressure."""
+    import copy
+
     from bvi_acoustics import f1a, observers
-    from bvi_acoustics.synthetic import synthetic_source
+    from bvi_acoustics.source import AcousticSource
+    from bvi_rotor_sim.baseline_cache import solved_baseline
+    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
     from bvi_rotor_sim.case import load_case
     from bvi_rotor_sim.solver import solve_rotor
-    case = load_case()
-    base = solve_rotor(case, model="torsion_only")
+    case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml")
+    base, inflow = solved_baseline(case, "torsion_only", "free_wake", lambda: FreeWakeInflow.from_case(case),
+                                   solve_rotor, cache_dir=ROOT / "cache" / "baselines", log=lambda _: None)
     torque = np.zeros((2, case.n_azimuth))
-    torque[0] = 2.0 * np.sin(24 * base.azimuth_rad)
+    torque[0] = 50.0 * np.sin(24 * base.azimuth_rad)
     mics = observers.load_microphones().position_m
-    src = synthetic_source(n_azimuth=180, n_chordwise=30, n_spanwise=18)
-    f1a.compute_pressure(src, mics)  # compile
     rotor, acoustic = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        solve_rotor(case, model="torsion_only", torque_nm=torque, initial=base)
+        sol = solve_rotor(case, model="torsion_only", torque_nm=torque, initial=base, inflow=copy.deepcopy(inflow))
         t1 = time.perf_counter()
+        src = AcousticSource.from_surface(sol.surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
+                                          case.speed_of_sound_m_s, case.density_kg_m3)
         f1a.compute_pressure(src, mics)
         acoustic.append(time.perf_counter() - t1)
         rotor.append(t1 - t0)
@@ -203,14 +208,14 @@ def run(quick: bool = True) -> list:
     rotor_s, acoustic_s = _physics_step_s(2 if quick else 5)
     # per control step the loop moves (settling + 1) revolutions of blade_state + surface + spectra, one command
     revs = 2
-    ros_ms = revs * (lat_ms["surface_pressure_default"] + 2 * lat_ms["torque_command"]) + 2 * lat_ms["torque_command"]
+    ros_ms = revs * (lat_ms["surface_pressure_coarse"] + 2 * lat_ms["torque_command"]) + 2 * lat_ms["torque_command"]
     phys_ms = 1e3 * (rotor_s + acoustic_s)
-    rows.append(dict(name="physics per control step (today's cores)", value=phys_ms, unit="ms",
-                     note=f"warm rotor solve with torques {rotor_s * 1e3:.0f} ms (uniform inflow; the free-wake BEM "
-                          f"adds its sweeps) + F1A 2 mics {acoustic_s * 1e3:.0f} ms"))
+    rows.append(dict(name="physics per control step (demo --quick)", value=phys_ms, unit="ms",
+                     note=f"coarse free-wake re-solve with torques from the converged baseline {rotor_s * 1e3:.0f} ms "
+                          f"+ F1A 2 mics {acoustic_s * 1e3:.0f} ms"))
     rows.append(dict(name="ROS share of a control step", value=100 * ros_ms / (ros_ms + phys_ms), unit="%",
-                     note=f"{ros_ms:.1f} ms transport+serialisation ({revs} revolutions: surface + small messages, "
-                          "command, status) vs physics; target < 5 %"))
+                     note=f"{ros_ms:.1f} ms transport+serialisation ({revs} coarse revolutions: surface + small "
+                          "messages, command, status) vs physics; target < 5 %"))
     for n_w in (1, 2):
         farm_s, wall = _farm(n_w)
         rows.append(dict(name=f"database, synthetic plant, {n_w} worker(s)", value=farm_s, unit="s",
