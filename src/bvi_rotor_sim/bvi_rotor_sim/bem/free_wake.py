@@ -181,7 +181,6 @@ class FreeWakeInflow(InflowModel):
     def _bem_sweep(self):
         g, w, st, rotor = self.geometry, self.wake, self.settings, self.rotor
         n, p, ncap = g.n_azimuth, g.n_body, g.caps.shape[1]
-        nb = rotor.n_blades
         npb = p + ncap
         if getattr(self, "phi", None) is None or self.phi.shape != (n, npb):
             self.phi = np.zeros((n, npb))
