@@ -68,6 +68,7 @@ class ControllerNode:
         self.final_pending = False
         self.sim_time_s = 0.0
         self.exit_code = 0
+        self.rejections = 0  # consecutive rejected measurements
 
     def _on_info(self, msg):
         self.info = msg
@@ -177,7 +178,7 @@ class ControllerNode:
         done = result.converged or result.control_step >= self.max_steps
         self._status(result.state if not done or result.converged else "step_limit", result.message, result)
         if result.rejected:
-            self.rejections = getattr(self, "rejections", 0) + 1
+            self.rejections += 1
             if self.rejections >= MAX_REJECTIONS:  # a persistent mismatch, not a glitch: stop, name it
                 self._status("fault", f"{self.rejections} measurements in a row rejected: {result.message}")
                 print(f"bvi_atr_controller: {self.rejections} measurements in a row rejected: {result.message}",

@@ -92,8 +92,8 @@ def acoustic_outputs(case, solution, mic_position_m, z_harmonics=(6, 17), upsamp
 
 def plant_key(case, model: str, window: WindowSpec, mic_position_m, include_baseline_residual: bool, upsample=None) -> str:
     """Hash of every input that affects z(u) besides u: the whole rotor case, model, window, mic, inverse and FW-H options."""
-    c = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(case).items() if k != "source"}
-    blob = json.dumps({"case": c, "model": model, "window": dataclasses.asdict(window),
+    from bvi_rotor_sim.case import case_values
+    blob = json.dumps({"case": case_values(case), "model": model, "window": dataclasses.asdict(window),
                        "mic_m": [float(x) for x in np.asarray(mic_position_m).reshape(-1)],
                        "baseline_residual": bool(include_baseline_residual), "upsample": upsample},
                       sort_keys=True, default=str)

@@ -7,7 +7,6 @@ instead of all solving it at once on the same cores. The key covers the whole ca
 inflow model and the rotor package's source code.
 """
 import copy
-import dataclasses
 import fcntl
 import hashlib
 import json
@@ -31,8 +30,8 @@ def code_hash() -> str:
 
 
 def baseline_key(case, model: str, inflow_name: str) -> str:
-    c = {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(case).items() if k != "source"}
-    blob = json.dumps({"case": c, "model": model, "inflow": inflow_name, "code": code_hash()},
+    from .case import case_values
+    blob = json.dumps({"case": case_values(case), "model": model, "inflow": inflow_name, "code": code_hash()},
                       sort_keys=True, default=str)
     return f"baseline-{model}-{inflow_name}-" + hashlib.sha256(blob.encode()).hexdigest()[:20]
 

@@ -270,6 +270,12 @@ def _reject_unknown(node, prefix, known, source):
             raise CaseError(f"{source}: unknown key '{path}' (allowed: {sorted(known)})")
 
 
+def case_values(case) -> dict:
+    """Every field of a case except its source path, JSON-ready (tuples as lists): the part of a cache key
+    that covers the case."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(case).items() if k != "source"}
+
+
 def load_case(path=None) -> RotorCase:
     """Load and validate a case file (default: config/hart2_default.yaml)."""
     path = Path(path) if path is not None else DEFAULT_CASE

@@ -1,9 +1,10 @@
 """Tree code for the Biot-Savart velocity of vortex-ring lattices (Barnes & Hut, Nature 324, 1986).
 
 Leaves are blocks of block_ages x block_span rings with their own segments; parents merge 2 x 2
-children on the lattice's block grid up to one root per lattice. A target takes a node's ring
-dipole m = sum Gamma A (far field of closed vortex rings) when it is beyond far_ratio node radii,
-else descends; leaves near the target are summed segment by segment (Rankine core).
+children on the lattice's block grid up to one root per lattice. A target takes a node's far field
+(ring dipole M = sum Gamma A plus the quadrupole Q = sum (y - c) (x) Gamma A of the closed vortex
+rings) when it is beyond far_ratio node radii, else descends; leaves near the target are summed
+segment by segment (Rankine core), adjacent leaves as one run.
 """
 import numba as nb
 import numpy as np
@@ -17,7 +18,8 @@ _NEAR = 2048  # near leaves collected per target, merged into contiguous segment
 
 def _lattice_blocks(markers, gamma, block):
     """Vectorised split of one lattice into blocks (padded with zero rings): per-block segments
-    (as lattice_segments of the block's own rings), centroids, radii, dipole moments, grid shape."""
+    (as lattice_segments of the block's own rings), centroids, radii, dipole moments and quadrupole
+    tensors on the (qj, qs) block grid, and the number of segments per block."""
     nj, ns = gamma.shape
     ba, bs = min(block[0], nj), min(block[1], ns)
     pj, ps = -(-nj // ba) * ba, -(-ns // bs) * bs

@@ -65,9 +65,9 @@ class BemSettings:
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
     # Biot-Savart of the wake by a tree code (lattice_tree.py): leaves of block_ages x block_span
     # rings summed directly near a target, a node's ring dipole + quadrupole beyond
-    # far_field_ratio node radii (0: all direct). Measured on the default prescribed wake (one
-    # instant, 13,756 markers): ratio 4 gives 1.4 % RMS velocity error at 19x less work than
-    # direct; error falls as ratio^-3.5 (tests/bem/test_lattice_tree.py).
+    # far_field_ratio node radii (0: all direct). Measured on one instant of the default prescribed
+    # wake (bench_bem): ratio 4 gives 1.4 % RMS velocity error, 3.3x faster than every segment
+    # direct with the fast kernel; the error falls as ratio^-3.5 (3.8 % at 3, 0.64 % at 5).
     far_field_ratio: float = 4.0
     block_ages: int = 3
     block_span: int = 3
