@@ -129,9 +129,10 @@ def check_finite(a: dict, closed_loop: bool) -> list:
     return bad
 
 
-def identification_quality(stem, degree: int, u_final_rad=None, z_final_db=None) -> dict:
+def identification_quality(stem, degree: int, u_final_rad=None, z_final_db=None, wz_per_db2=None) -> dict:
     """How well the least-squares polynomials (Sec. 3.3) describe the open-loop database, and what they
-    predict at the final u against the z measured there."""
+    predict at the final u against the z measured there. The prediction numbers cover the harmonics J
+    weighs (wz_per_db2 > 0; all when not given): the others do not steer the controller."""
     from bvi_atr_controller.database import Database
     from bvi_atr_controller.identification import identify
     db = Database.load(stem)
@@ -148,11 +149,17 @@ def identification_quality(stem, degree: int, u_final_rad=None, z_final_db=None)
            "z0_db": np.asarray(g.z0_db).tolist()}
     if u_final_rad is not None and z_final_db is not None and np.all(np.isfinite(z_final_db)):
         pred = g.predict(np.asarray(u_final_rad))
+        meas, z0 = np.asarray(z_final_db, float), np.asarray(g.z0_db, float)
+        w = np.ones(pred.size) if wz_per_db2 is None else np.asarray(wz_per_db2, float)
+        if w.shape != pred.shape:
+            raise ValueError(f"weights.wz_per_db2 has {w.size} values, the database {pred.size} outputs")
+        on = w > 0
         out["predicted_z_final_db"] = pred.tolist()
-        out["measured_z_final_db"] = np.asarray(z_final_db).tolist()
-        out["prediction_rms_error_db"] = float(np.sqrt(np.mean((pred - np.asarray(z_final_db)) ** 2)))
-        out["predicted_mean_dz_db"] = float(np.mean(pred - g.z0_db))
-        out["measured_mean_dz_db"] = float(np.mean(np.asarray(z_final_db) - g.z0_db))
+        out["measured_z_final_db"] = meas.tolist()
+        out["weighted_outputs"] = np.flatnonzero(on).tolist()
+        out["prediction_rms_error_db"] = float(np.sqrt(np.mean((pred[on] - meas[on]) ** 2)))
+        out["predicted_mean_dz_db"] = float(np.mean(pred[on] - z0[on]))
+        out["measured_mean_dz_db"] = float(np.mean(meas[on] - z0[on]))
     return out
 
 

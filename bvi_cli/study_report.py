@@ -176,8 +176,9 @@ def _identification(cfg, stage, stamp, a, problems):
                         "written during the stage (reused from an earlier run?): no identification-quality numbers")
         return None
     try:
-        degree = int(yaml.safe_load((cfg.bag_root / "controller.yaml").read_text())["identification"]["degree"])
-        return identification_quality(stem, degree, a.get("u_final_rad"), a.get("z_final_db"))
+        ctrl = yaml.safe_load((cfg.bag_root / "controller.yaml").read_text())
+        return identification_quality(stem, int(ctrl["identification"]["degree"]), a.get("u_final_rad"),
+                                      a.get("z_final_db"), ctrl.get("weights", {}).get("wz_per_db2"))
     except Exception as exc:  # named in the report
         problems.append(f"stage {stage.name}: identification database {stem}: {type(exc).__name__}: {exc}")
         return None
@@ -194,9 +195,10 @@ def _identification_lines(title, q) -> list:
              "| singular values of T at u = 0 | " + ", ".join(f"{v:.2f}" for v in q["t_singular_db_per_deg"])
              + " dB/deg |"]
     if "prediction_rms_error_db" in q:
-        lines += [f"| mean z change at the final u, predicted by the polynomials / measured | "
+        which = f"the {len(q['weighted_outputs'])} outputs J weighs" if "weighted_outputs" in q else "all outputs"
+        lines += [f"| mean z change at the final u ({which}), predicted by the polynomials / measured | "
                   f"{q['predicted_mean_dz_db']:+.3f} / {q['measured_mean_dz_db']:+.3f} dB |",
-                  f"| rms error of the predicted z at the final u | {q['prediction_rms_error_db']:.3f} dB |"]
+                  f"| rms error of the predicted z at the final u ({which}) | {q['prediction_rms_error_db']:.3f} dB |"]
     return lines + [""]
 
 

@@ -160,3 +160,25 @@ def test_quick_study_end_to_end(tmp_path):
         assert np.isfinite(numbers[stage]["tip_torsion_difference_p2p_deg"])
         assert numbers[stage]["tip_torsion_difference_p2p_deg"] < 1.0, numbers[stage]
         assert numbers[stage]["controlled"]["mic_bvispl_db"] < numbers[stage]["uncontrolled"]["mic_bvispl_db"]
+
+
+def test_identification_quality_counts_only_the_weighted_outputs(tmp_path):
+    """Prediction numbers over the harmonics J weighs: an unweighted output with a large model error
+    must not enter them (it did before: the quick report's 19.6 dB rms came from harmonics 10-17)."""
+    from bvi_atr_controller.database import DatabaseDesign, run_database
+    from bvi_cli.study_analysis import identification_quality
+
+    rng = np.random.default_rng(3)
+    a = 200.0 * rng.standard_normal((3, 2))
+    db = run_database(lambda u: 100.0 + a @ u, DatabaseDesign(n_inputs=2, n_combined=1), plant_key="p", model="s")
+    stem = db.save(tmp_path / "db").with_suffix("")
+    u = np.array([1e-3, -2e-3])
+    measured = 100.0 + a @ u
+    measured[2] += 30.0  # output 2: the plant moved far from the fit there
+    q_all = identification_quality(stem, 2, u, measured)
+    q_w = identification_quality(stem, 2, u, measured, wz_per_db2=[1.0, 1.0, 0.0])
+    assert q_w["weighted_outputs"] == [0, 1]
+    assert q_w["prediction_rms_error_db"] < 1e-6 < q_all["prediction_rms_error_db"]
+    assert q_w["measured_mean_dz_db"] == pytest.approx(np.mean((a @ u)[:2]), abs=1e-9)
+    with pytest.raises(ValueError, match="wz_per_db2 has 2 values"):
+        identification_quality(stem, 2, u, measured, wz_per_db2=[1.0, 1.0])
