@@ -1,6 +1,8 @@
 """Hover free wake at the default collective (coarse preset, 1 spiral; slow, ~2 min).
 
-Choice (stated in BemSettings.blade_core_chords): the wake velocity at the blade points uses a
+The one free spiral is closed by 8 prescribed copies of itself (BemSettings.far_wake_closure_spirals):
+the hover wake stays under the disc, and a wake truncated after one revolution lacks a third of the
+induced velocity. Choice (stated in BemSettings.blade_core_chords): the wake velocity at the blade points uses a
 0.5 c Rankine core here, the wake relaxation is 0.3 and the TE jumps are under-relaxed (0.5, 3 sweeps;
 the forward-flight default of 1 sweep without under-relaxation does not settle in hover: d_wake
 0.13 -> 0.11 in 12 iterations, measured); with the physical 0.1 c core the previous
@@ -26,7 +28,7 @@ def hover():
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml")
     rotor = dataclasses.replace(BemRotor.from_case(case), freestream_velocity_m_s=(0.0, 0.0, 0.0))
     st = BemSettings.coarse(blade_core_chords=0.5, wake_relaxation=0.3, max_iterations=12, bem_sweeps=3,
-                            circulation_relaxation=0.5)
+                            circulation_relaxation=0.5, far_wake_closure_spirals=8)
     kin = rigid_kinematics(rotor, st.n_azimuth, collective_rad=case.initial_controls_rad[0],
                            twist_rad=np.radians(case.twist_deg), precone_rad=case.precone_rad,
                            thrust_n=case.thrust_target_n)
@@ -38,7 +40,7 @@ def hover():
 @pytest.mark.slow
 def test_hover_iteration_settles(hover):
     """No divergence: wake change falls steadily, TE-jump change stays small (measured coarse, 6 deg:
-    d_wake 0.119 -> 0.014, d_mu <= 0.036 from iteration 1 on)."""
+    d_wake 0.101 -> 0.011, d_mu <= 0.071 from iteration 1 on, with the far-wake closure)."""
     fw, _, _ = hover
     dw = np.array([h["d_wake"] for h in fw.history])
     dm = np.array([h["d_mu"] for h in fw.history])
@@ -58,9 +60,9 @@ def test_wake_contracts_and_descends(hover):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="coarse 1-spiral wake is truncated after one revolution: "
-                   "too little induced velocity, kappa measured 0.80 at 6 deg collective (< 1); needs >= 3 spirals "
-                   "or a far-wake closure")
+@pytest.mark.xfail(strict=True, reason="kappa measured 1.04 at the default collective (coarse, 1 free spiral "
+                   "+ 8-spiral far-wake closure; 0.80 without the closure): below 1.10-1.20 (not yet explained: "
+                   "8 spanwise panels, 0.5 c core at the blade)")
 def test_induced_power_factor_vs_momentum(hover):
     """Issue: P_i = kappa T^1.5 / sqrt(2 rho A) with kappa in 1.10-1.20 (Leishman, Ch. 3)."""
     fw, rotor, _ = hover

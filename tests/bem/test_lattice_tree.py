@@ -30,9 +30,9 @@ def test_all_direct_equals_textbook_sum():
     assert np.abs(got - ref).max() <= 1e-4 * np.abs(ref).max()
 
 
-def test_multipole_error_falls_as_distance_squared():
-    """One flat cluster of parallelogram rings always taken as far field: the dipole + quadrupole
-    expansion leaves an error falling as (size/d)^2 (dipole only would give (size/d)^1)."""
+def test_multipole_error_falls_as_distance_cubed():
+    """One flat cluster of parallelogram rings always taken as far field: the dipole + quadrupole + octupole
+    expansion leaves an error falling as (size/d)^3 (dipole + quadrupole: (size/d)^2)."""
     j, s = np.meshgrid(np.arange(5), np.arange(5), indexing="ij")
     m = np.stack([0.1 * j + 0.03 * s, 0.1 * s, 0.0 * j], -1)
     g = np.random.default_rng(1).normal(size=(4, 4))
@@ -46,16 +46,18 @@ def test_multipole_error_falls_as_distance_squared():
         ref = exact.velocity(t)
         err.append(np.linalg.norm(multipole.velocity(t) - ref) / np.linalg.norm(ref))
     slope = np.polyfit(np.log(dist), np.log(err), 1)[0]
-    assert -2.3 < slope < -1.7, (slope, err)
+    assert -3.3 < slope < -2.7, (slope, err)
 
 
 def test_tree_error_small_and_falling_with_ratio():
-    """Wavy lattice, two-level and deeper trees: RMS error < 2 % at the default ratio 4 and at
-    least 4x smaller at ratio 8 (third-order truncation)."""
+    """Wavy lattice, two-level and deeper trees: RMS error < 0.5 % at the default ratio 2.5 and at
+    least 8x smaller at ratio 5 (fourth-order truncation: (1/2)^4 = 1/16)."""
+    from bvi_rotor_sim.bem.settings import BemSettings
     m, g = _wavy_lattice()
     tgt = m[::3, ::2].reshape(-1, 3) + 0.05
     ref = LatticeTree([(m, g)], 0.01, far_ratio=0.0).velocity(tgt)
+    ratio = BemSettings().far_field_ratio
     for block in ((3, 3), (2, 2)):
-        e4 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=4.0).velocity(tgt), ref)
-        e8 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=8.0).velocity(tgt), ref)
-        assert e4 < 0.02 and e8 < e4 / 4, (block, e4, e8)
+        e1 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=ratio).velocity(tgt), ref)
+        e2 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=2 * ratio).velocity(tgt), ref)
+        assert e1 < 0.005 and e2 < e1 / 8, (block, e1, e2)

@@ -86,3 +86,24 @@ def test_lu_factorisations_reused_for_small_blade_motion():
         counts.append(fw.n_factorisations)
     per_update = 36 // HOVER.n_blades
     assert counts == [per_update, per_update, 2 * per_update]
+
+
+def test_far_wake_closure_repeats_the_last_spiral_shifted():
+    """far_wake_closure_spirals = 2: two copies of the last free spiral, each moved by that spiral's
+    own displacement over one revolution of age, with the periodic ring strengths; relaxed markers unchanged."""
+    from bvi_rotor_sim.bem.wake import PeriodicWake, momentum_inflow_m_s
+    st = BemSettings.coarse(far_wake_closure_spirals=2)
+    g = BladeGeometry(_kin(HOVER, st.n_azimuth), HOVER, st)
+    w = PeriodicWake(g, HOVER, st).prescribe(g, momentum_inflow_m_s(3300.0, HOVER), HOVER.radius_m, HOVER.omega_rad_s)
+    w.mu = np.random.default_rng(1).standard_normal(w.mu.shape)
+    n, i = st.n_azimuth, 5
+    m, gam = w.lattice(i)
+    assert m.shape == (3 * n + 1, st.n_spanwise + 1, 3) and gam.shape == (3 * n, st.n_spanwise)
+    assert np.array_equal(m[: n + 1], w.markers[i])
+    shift = w.markers[i, n] - w.markers[i, 0]
+    assert np.allclose(m[n + 1:2 * n + 1], w.markers[i, 1:] + shift)
+    assert np.allclose(m[2 * n + 1:], w.markers[i, 1:] + 2 * shift)
+    assert np.array_equal(gam[n:2 * n], gam[:n]) and np.array_equal(gam[:n], w.ring_gamma(i))
+    m1, g1 = w.lattice(i, first_ring=1)
+    assert np.array_equal(m1, m[1:]) and np.array_equal(g1, gam[1:])
+    assert w.markers.shape[1] == n + 1  # the closure is never relaxed

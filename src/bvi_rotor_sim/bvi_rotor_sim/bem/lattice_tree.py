@@ -2,8 +2,10 @@
 
 Leaves are blocks of block_ages x block_span rings with their own segments; parents merge 2 x 2
 children on the lattice's block grid up to one root per lattice. A target takes a node's far field
-(ring dipole M = sum Gamma A plus the quadrupole Q = sum (y - c) (x) Gamma A of the closed vortex
-rings) when it is beyond far_ratio node radii, else descends; leaves near the target are summed
+(ring dipole M = sum Gamma A, the quadrupole Q = sum (y - c) (x) Gamma A and the octupole
+O = sum [(y - c) (x) (y - c) + I_ring] (x) Gamma A of the closed vortex rings, I_ring = (a a + b b) / 12 the
+second area moment of a parallelogram ring with sides a, b) when it is beyond far_ratio node radii,
+else descends; leaves near the target are summed
 segment by segment (Rankine core), adjacent leaves as one run.
 """
 import numba as nb
@@ -50,15 +52,22 @@ def _lattice_blocks(markers, gamma, block):
     cen = flat.mean(2)
     rad = np.sqrt(((flat - cen[:, :, None]) ** 2).sum(-1).max(2))
     ring_c = 0.25 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, :-1] + sub[:, :, 1:, :-1] + sub[:, :, :-1, 1:])
-    quad = np.einsum("abijk,abijl->abkl", ring_c - cen[:, :, None, None], ring_m)  # sum (y - c) (x) m
-    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, quad, a.shape[1]
+    d = ring_c - cen[:, :, None, None]
+    quad = np.einsum("abijk,abijl->abkl", d, ring_m)  # sum (y - c) (x) m
+    side_a = 0.5 * (sub[:, :, 1:, 1:] + sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:] - sub[:, :, :-1, :-1])
+    side_b = 0.5 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, 1:] - sub[:, :, 1:, :-1] - sub[:, :, :-1, :-1])
+    second = (np.einsum("abiju,abijv->abijuv", d, d) + (np.einsum("abiju,abijv->abijuv", side_a, side_a)
+                                                          + np.einsum("abiju,abijv->abijuv", side_b, side_b)) / 12.0)
+    octu = np.einsum("abijuv,abijw->abuvw", second, ring_m)  # sum [(y - c)(y - c) + I_ring] (x) m
+    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, quad, octu, a.shape[1]
 
 
 @nb.njit(cache=True)
-def _tree_levels(cen, rad, mom, quad):
+def _tree_levels(cen, rad, mom, quad, octu):
     """Leaves (qj, qs grid, flattened row-major) followed by every parent level (2 x 2 merges up to
-    one root): centres, radii, dipole moments, quadrupole tensors (shifted to the parent centre:
-    Q_p = sum Q_c + (c_c - c_p) (x) M_c), local child indices (-1: none). The root is the last node."""
+    one root): centres, radii, dipole moments, quadrupole and octupole tensors (shifted to the parent
+    centre, h = c_c - c_p: Q_p = sum Q_c + h (x) M_c, O_p = sum O_c + h (x) Q_c + (h (x) Q_c)^(12) +
+    h (x) h (x) M_c), local child indices (-1: none). The root is the last node."""
     qj, qs = rad.shape
     total, a, b = qj * qs, qj, qs
     while a * b > 1:
@@ -68,6 +77,7 @@ def _tree_levels(cen, rad, mom, quad):
     r_all = np.zeros(total)
     m_all = np.zeros((total, 3))
     q_all = np.zeros((total, 3, 3))
+    o_all = np.zeros((total, 3, 3, 3))
     child = np.full((total, 4), -1, dtype=np.int64)
     for j in range(qj):
         for s in range(qs):
@@ -76,6 +86,7 @@ def _tree_levels(cen, rad, mom, quad):
             r_all[k] = rad[j, s]
             m_all[k] = mom[j, s]
             q_all[k] = quad[j, s]
+            o_all[k] = octu[j, s]
     base, a, b = 0, qj, qs
     while a * b > 1:
         pa, pb = (a + 1) // 2, (b + 1) // 2
@@ -102,8 +113,11 @@ def _tree_levels(cen, rad, mom, quad):
                         for u in range(3):
                             for v in range(3):
                                 q_all[p, u, v] += q_all[k, u, v] + d[u] * m_all[k, v]
+                                for w in range(3):
+                                    o_all[p, u, v, w] += (o_all[k, u, v, w] + d[u] * q_all[k, v, w]
+                                                          + d[v] * q_all[k, u, w] + d[u] * d[v] * m_all[k, w])
         base, a, b = top, pa, pb
-    return c_all, r_all, m_all, q_all, child
+    return c_all, r_all, m_all, q_all, o_all, child
 
 
 class LatticeTree:
@@ -117,31 +131,31 @@ class LatticeTree:
         seg_parts, nodes, roots = [], [], []
         n_nodes, n_seg = 0, 0
         for markers, gamma in lattices:
-            a, b, g, cen, rad, mom, quad, per = _lattice_blocks(np.asarray(markers, float), np.asarray(gamma, float),
-                                                                block)
+            a, b, g, cen, rad, mom, quad, octu, per = _lattice_blocks(np.asarray(markers, float),
+                                                                      np.asarray(gamma, float), block)
             qj, qs = rad.shape
             seg_parts.append((a, b, g))
-            cen, rad_all, mom, quad, child = _tree_levels(cen, rad, mom, quad)
+            cen, rad_all, mom, quad, octu, child = _tree_levels(cen, rad, mom, quad, octu)
             k = rad_all.size
             start = np.zeros(k, np.int64)
             start[:qj * qs] = n_seg + per * np.arange(qj * qs)
             stop = start.copy()
             stop[:qj * qs] += per
-            nodes.append((cen, rad_all, mom, quad.reshape(-1, 9), np.where(child >= 0, child + n_nodes, -1),
-                          start, stop))
+            nodes.append((cen, rad_all, mom, quad.reshape(-1, 9), octu.reshape(-1, 27),
+                          np.where(child >= 0, child + n_nodes, -1), start, stop))
             roots.append(n_nodes + k - 1)
             n_nodes += k
             n_seg += a.shape[0]
         if direct is not None and len(direct[2]):
             a = np.asarray(direct[0], float).reshape(-1, 3)
             seg_parts.append((a, np.asarray(direct[1], float).reshape(-1, 3), np.asarray(direct[2], float).ravel()))
-            nodes.append((a.mean(0)[None], np.array([np.inf]), np.zeros((1, 3)), np.zeros((1, 9)),
+            nodes.append((a.mean(0)[None], np.array([np.inf]), np.zeros((1, 3)), np.zeros((1, 9)), np.zeros((1, 27)),
                           np.full((1, 4), -1), np.array([n_seg]), np.array([n_seg + a.shape[0]])))
             roots.append(n_nodes)
         if not seg_parts:
             raise ValueError("LatticeTree: no lattices and no direct segments")
         a, b, g = (np.concatenate(x) for x in zip(*seg_parts))
-        cen, rad, mom, quad, child, s0, s1 = (np.concatenate(x) for x in zip(*nodes))
+        cen, rad, mom, quad, octu, child, s0, s1 = (np.concatenate(x) for x in zip(*nodes))
         self.segments = SegmentSet.__new__(SegmentSet)
         _fill_all(self.segments, a, b, g, core_m)  # keeps zero-strength segments: offsets stay valid
         cen = cen - self.segments.origin
@@ -152,6 +166,7 @@ class LatticeTree:
         mom = mom * _INV_4PI
         self.mx, self.my, self.mz = (np.ascontiguousarray(mom[:, k], dtype=f) for k in range(3))
         self.quad = np.ascontiguousarray(quad * _INV_4PI, dtype=f)  # (n_nodes, 9) row-major Q[j, l]
+        self.octu = np.ascontiguousarray(octu * _INV_4PI, dtype=f)  # (n_nodes, 27) row-major O[i, k, j]
         self.child = np.ascontiguousarray(child, dtype=np.int64)
         self.seg0, self.seg1 = np.ascontiguousarray(s0, np.int64), np.ascontiguousarray(s1, np.int64)
         self.roots = np.asarray(roots, dtype=np.int64)
@@ -164,7 +179,7 @@ class LatticeTree:
         out = np.zeros((t.shape[0], 3))
         s = self.segments
         _tree_kernel(tx, ty, tz, self.roots, self.cx, self.cy, self.cz, self.far2, self.mx, self.my, self.mz,
-                     self.quad, self.child, self.seg0, self.seg1, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
+                     self.quad, self.octu, self.child, self.seg0, self.seg1, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
         return out
 
 
@@ -192,8 +207,49 @@ def _dipole_quadrupole(dx, dy, dz, d2, mx, my, mz, q):
     return ux, uy, uz
 
 
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _octupole(dx, dy, dz, d2, o):
+    """Octupole term u_l = 1/2 O_ikj d_l d_i d_k d_j (1/r) (O symmetric in i, k; over 4 pi):
+    1/2 [105 s r / r^9 - 15 (2 v1 + v3 + r (t.r + 2 q.r)) / r^7 + 3 (2 q + t) / r^5], s = O[r, r, r],
+    v1_l = O_lkj r_k r_j, v3_l = O_ikl r_i r_k, t_j = O_iij, q_i = O_ikk."""
+    # P[i, j] = O_ikj r_k, O[i, k, j] at 9 i + 3 k + j
+    p00 = o[0] * dx + o[3] * dy + o[6] * dz
+    p01 = o[1] * dx + o[4] * dy + o[7] * dz
+    p02 = o[2] * dx + o[5] * dy + o[8] * dz
+    p10 = o[9] * dx + o[12] * dy + o[15] * dz
+    p11 = o[10] * dx + o[13] * dy + o[16] * dz
+    p12 = o[11] * dx + o[14] * dy + o[17] * dz
+    p20 = o[18] * dx + o[21] * dy + o[24] * dz
+    p21 = o[19] * dx + o[22] * dy + o[25] * dz
+    p22 = o[20] * dx + o[23] * dy + o[26] * dz
+    v1x = p00 * dx + p01 * dy + p02 * dz
+    v1y = p10 * dx + p11 * dy + p12 * dz
+    v1z = p20 * dx + p21 * dy + p22 * dz
+    v3x = p00 * dx + p10 * dy + p20 * dz
+    v3y = p01 * dx + p11 * dy + p21 * dz
+    v3z = p02 * dx + p12 * dy + p22 * dz
+    s = v3x * dx + v3y * dy + v3z * dz
+    tx = o[0] + o[12] + o[24]  # t_j = O_iij: (i, i, j) -> 9 i + 3 i + j = 12 i + j
+    ty = o[1] + o[13] + o[25]
+    tz = o[2] + o[14] + o[26]
+    qx = o[0] + o[4] + o[8]  # q_i = O_ikk: 9 i + 4 k
+    qy = o[9] + o[13] + o[17]
+    qz = o[18] + o[22] + o[26]
+    inv2 = np.float32(1.0) / d2
+    inv5 = inv2 * inv2 * np.sqrt(inv2)
+    inv7 = inv5 * inv2
+    c = (np.float32(105.0) * s * inv2 - np.float32(15.0) * (tx * dx + ty * dy + tz * dz + np.float32(2.0) * (qx * dx + qy * dy + qz * dz))) * inv7
+    half = np.float32(0.5)
+    f15 = np.float32(15.0) * inv7
+    f3 = np.float32(3.0) * inv5
+    ux = half * (c * dx - f15 * (np.float32(2.0) * v1x + v3x) + f3 * (np.float32(2.0) * qx + tx))
+    uy = half * (c * dy - f15 * (np.float32(2.0) * v1y + v3y) + f3 * (np.float32(2.0) * qy + ty))
+    uz = half * (c * dz - f15 * (np.float32(2.0) * v1z + v3z) + f3 * (np.float32(2.0) * qz + tz))
+    return ux, uy, uz
+
+
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, child, seg0, seg1,
+def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, octu, child, seg0, seg1,
                  ax, ay, az, r0x, r0y, r0z, g4pi, core2l2, out):
     n = tx.size
     for chunk in nb.prange((n + _CHUNK - 1) // _CHUNK):
@@ -221,9 +277,10 @@ def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, child, s
                 d2 = dx * dx + dy * dy + dz * dz
                 if d2 > far2[node]:
                     ux, uy, uz = _dipole_quadrupole(dx, dy, dz, d2, mx[node], my[node], mz[node], quad[node])
-                    sx += ux
-                    sy += uy
-                    sz += uz
+                    ox, oy, oz = _octupole(dx, dy, dz, d2, octu[node])
+                    sx += ux + ox
+                    sy += uy + oy
+                    sz += uz + oz
                 elif child[node, 0] < 0 and child[node, 1] < 0 and child[node, 2] < 0 and child[node, 3] < 0:
                     if n_near < _NEAR:
                         near0[n_near] = seg0[node]

@@ -30,6 +30,11 @@ class BemSettings:
     # attached to it; choice: compact, no spurious surface-doublet velocities at markers passing
     # a blade) or "panels" (surface doublets as vortex rings).
     blade_in_wake: str = "lifting_line"
+    # Far-wake closure: the last free spiral repeated this many times, each copy shifted by that
+    # spiral's own displacement over one revolution of age (constant descent, no further
+    # contraction), as sources only. Choice: 0 in forward flight (the paper's 2-spiral wake, carried
+    # ~2 R aft); hover needs it, its wake stays under the disc (tests/bem/test_hover.py).
+    far_wake_closure_spirals: int = 0
     airfoil: str = "23012"
     free_wake: bool = True
     max_iterations: int = 12  # wake relaxations in an update() that starts from a prescribed wake
@@ -64,11 +69,12 @@ class BemSettings:
     refactor_tolerance_chords: float = 0.01
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
     # Biot-Savart of the wake by a tree code (lattice_tree.py): leaves of block_ages x block_span
-    # rings summed directly near a target, a node's ring dipole + quadrupole beyond
-    # far_field_ratio node radii (0: all direct). Measured on one instant of the default prescribed
-    # wake (bench_bem): ratio 4 gives 1.4 % RMS velocity error, 3.3x faster than every segment
-    # direct with the fast kernel; the error falls as ratio^-3.5 (3.8 % at 3, 0.64 % at 5).
-    far_field_ratio: float = 4.0
+    # rings summed directly near a target, a node's ring dipole + quadrupole + octupole beyond
+    # far_field_ratio node radii (0: all direct). Measured on instant 0 of the converged default
+    # wake against every segment direct (bench_bem): ratio 2.5 gives 0.52 % RMS velocity error at the
+    # markers and 0.45 % at the blade points; the dipole + quadrupole tree at ratio 4 gave 0.73 % /
+    # 0.74 % and took 1.36x as long.
+    far_field_ratio: float = 2.5
     block_ages: int = 3
     block_span: int = 3
 
@@ -89,6 +95,7 @@ class BemSettings:
                   ("n_azimuth", self.n_azimuth >= 8 and self.n_azimuth % n_blades == 0,
                    f">= 8 and a multiple of n_blades = {n_blades}"),
                   ("n_spirals", self.n_spirals >= 1, ">= 1"),
+                  ("far_wake_closure_spirals", 0 <= self.far_wake_closure_spirals <= 50, "in [0, 50]"),
                   ("core_radius_chords", 0.0 < self.core_radius_chords < 1.0, "in (0, 1)"),
                   ("blade_core_chords", 0.0 <= self.blade_core_chords < 2.0, "in [0, 2)"),
                   ("sheet_core_factor", 0.0 <= self.sheet_core_factor <= 3.0, "in [0, 3]"),

@@ -7,8 +7,6 @@ i is blade 1 at step i + k N / N_b (identical blades), so this one wake serves a
 """
 import numpy as np
 
-from .biot_savart import lattice_segments
-
 
 def momentum_inflow_m_s(thrust_n, rotor):
     """Uniform induced velocity (downward, m/s) by Glauert's momentum theory."""
@@ -27,6 +25,7 @@ class PeriodicWake:
         self.n = geometry.n_azimuth
         self.ns = geometry.ns
         self.n_rings = settings.n_spirals * self.n
+        self.n_closure_rings = settings.far_wake_closure_spirals * self.n
         self.dt_s = geometry.dt_s
         self.v_inf = rotor.v_inf
         self.markers = np.zeros((self.n, self.n_rings + 1, self.ns + 1, 3))
@@ -59,25 +58,23 @@ class PeriodicWake:
         """Put age-0 markers on the current trailing edge (warm start after a blade change)."""
         self.markers[:, 0] = geometry.te_m
 
-    def ring_gamma(self, i):
-        """(n_rings, Ns) ring strengths of the wake at step i."""
-        return self.mu[(i - np.arange(self.n_rings)) % self.n]
-
-    def segments(self, i, first_ring=0, row0=None):
-        """Vortex segments of the wake at step i, rings first_ring.. (row0 replaces age-0 markers)."""
-        m = self.markers[i]
-        if row0 is not None:
-            m = m.copy()
-            m[0] = row0
-        return lattice_segments(m[first_ring:], self.ring_gamma(i)[first_ring:])
+    def ring_gamma(self, i, n_rings=None):
+        """(n_rings, Ns) ring strengths of the wake at step i (default: the free wake's rings)."""
+        return self.mu[(i - np.arange(self.n_rings if n_rings is None else n_rings)) % self.n]
 
     def lattice(self, i, first_ring=0, row0=None):
-        """(markers, gamma) of the wake at step i, rings first_ring.. (row0 replaces age 0)."""
+        """(markers, gamma) of the wake at step i, rings first_ring.. (row0 replaces age 0), with
+        the far-wake closure rings appended (sources only: never relaxed)."""
         m = self.markers[i]
         if row0 is not None:
             m = m.copy()
             m[0] = row0
-        return m[first_ring:], self.ring_gamma(i)[first_ring:]
+        if self.n_closure_rings:
+            last = m[-self.n - 1:]  # the last free spiral, ages J - n .. J
+            shift = last[-1] - last[0]  # its displacement over one revolution of age, per span node
+            copies = [last[1:] + k * shift for k in range(1, self.n_closure_rings // self.n + 1)]
+            m = np.concatenate([m] + copies)
+        return m[first_ring:], self.ring_gamma(i, self.n_rings + self.n_closure_rings)[first_ring:]
 
     def near_wake_quads(self, i):
         """Near-wake panel corners (Ns, 4, 3), normal oriented like the upper surface."""

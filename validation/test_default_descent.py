@@ -1,0 +1,48 @@
+"""HART II-class descent at the paper's resolution (hart2_default.yaml, only-torsion model, free wake):
+the issue's BVI criteria on Cn M^2 at 0.87 R. Kept apart from the unit tests (not in CI): the first
+run solves the baseline (~10.5 min on the 2-core machine), later runs load it from cache/baselines.
+
+    python3 bvi.py test validation
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def default_descent():
+    from bvi_rotor_sim.baseline_cache import solved_baseline
+    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
+    from bvi_rotor_sim.case import load_case
+    from bvi_rotor_sim.postprocess import high_pass_per_rev
+    from bvi_rotor_sim.solver import solve_rotor
+
+    case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml")
+    sol, _ = solved_baseline(case, "torsion_only", "free_wake", lambda: FreeWakeInflow.from_case(case), solve_rotor,
+                             cache_dir=ROOT / "cache" / "baselines")
+    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
+    return case, sol, sol.cn_m2[:, k], high_pass_per_rev(sol.cn_m2[:, k], 7)
+
+
+def test_converged_and_trimmed(default_descent):
+    case, sol, _, _ = default_descent
+    assert sol.converged, sol.message
+    assert abs(sol.thrust_n - case.thrust_target_n) < case.trim_thrust_tolerance_n
+
+
+def test_bvi_events_on_both_sides(default_descent):
+    """Issue: >= 7/rev content of Cn M^2 at 0.87 R with peak-to-peak >= 0.01 on the advancing
+    (psi 0-180 deg) and the retreating (180-360 deg) side."""
+    _, sol, _, hf = default_descent
+    adv = sol.azimuth_rad < np.pi
+    assert np.ptp(hf[adv]) >= 0.01
+    assert np.ptp(hf[~adv]) >= 0.01
+
+
+def test_mean_cn_m2_of_the_order_of_009(default_descent):
+    """Issue: mean Cn M^2 at 0.87 R 'of the order of 0.09'; taken as within 30 % (as the coarse test)."""
+    _, _, cn, _ = default_descent
+    assert cn.mean() == pytest.approx(0.09, rel=0.3)
