@@ -5,8 +5,9 @@ children on the lattice's block grid up to one root per lattice. A target takes 
 (ring dipole M = sum Gamma A, the quadrupole Q = sum (y - c) (x) Gamma A and the octupole
 O = sum [(y - c) (x) (y - c) + I_ring] (x) Gamma A of the closed vortex rings, I_ring = (a a + b b) / 12 the
 second area moment of a parallelogram ring with sides a, b) when it is beyond far_ratio node radii,
-else descends; leaves near the target are summed
-segment by segment (Rankine core), adjacent leaves as one run.
+else descends; leaves near the target are summed segment by segment (Rankine core), adjacent leaves
+as one run. Targets are walked in groups of _GROUP consecutive along the Morton curve (one walk per
+group, the far test on the group's bounding sphere), which shares the traversal among them.
 """
 import numba as nb
 import numpy as np
@@ -14,7 +15,7 @@ import numpy as np
 from .biot_savart import _INV_4PI, SegmentSet, _fill_all, segment_block_sum
 
 _STACK = 512  # traversal stack per target: roots + 3 x depth entries
-_CHUNK = 32  # targets per parallel task (one stack allocation each)
+_GROUP = 16  # targets per group (one tree walk), consecutive along the Morton curve
 _NEAR = 2048  # near leaves collected per target, merged into contiguous segment runs before summing
 
 
@@ -161,8 +162,8 @@ class LatticeTree:
         cen = cen - self.segments.origin
         f = np.float32
         self.cx, self.cy, self.cz = (np.ascontiguousarray(cen[:, k], dtype=f) for k in range(3))
-        far2 = np.full(rad.shape, np.inf) if far_ratio <= 0 else (far_ratio * rad) ** 2
-        self.far2 = np.ascontiguousarray(far2, dtype=f)
+        far_r = np.full(rad.shape, np.inf) if far_ratio <= 0 else far_ratio * rad
+        self.far_r = np.ascontiguousarray(far_r, dtype=f)
         mom = mom * _INV_4PI
         self.mx, self.my, self.mz = (np.ascontiguousarray(mom[:, k], dtype=f) for k in range(3))
         self.quad = np.ascontiguousarray(quad * _INV_4PI, dtype=f)  # (n_nodes, 9) row-major Q[j, l]
@@ -175,11 +176,20 @@ class LatticeTree:
     def velocity(self, targets):
         """(n, 3) float64 velocity at targets (n, 3)."""
         t = np.asarray(targets, dtype=np.float64).reshape(-1, 3) - self.segments.origin
-        tx, ty, tz = (np.ascontiguousarray(t[:, k], dtype=np.float32) for k in range(3))
         out = np.zeros((t.shape[0], 3))
+        if t.shape[0] == 0:
+            return out
+        lo, span = t.min(0), max(float(np.ptp(t, 0).max()), 1e-12)
+        order = _morton_order(((t - lo) * (1023.0 / span)).astype(np.int64))
+        ts = t[order]
+        tx, ty, tz = (np.ascontiguousarray(ts[:, k], dtype=np.float32) for k in range(3))
+        gstart = np.append(np.arange(0, t.shape[0], _GROUP), t.shape[0]).astype(np.int64)
+        res = np.zeros_like(out)
         s = self.segments
-        _tree_kernel(tx, ty, tz, self.roots, self.cx, self.cy, self.cz, self.far2, self.mx, self.my, self.mz,
-                     self.quad, self.octu, self.child, self.seg0, self.seg1, s.ax, s.ay, s.az, s.r0x, s.r0y, s.r0z, s.g4pi, s.core2l2, out)
+        _tree_kernel(tx, ty, tz, gstart, self.roots, self.cx, self.cy, self.cz, self.far_r, self.mx, self.my,
+                     self.mz, self.quad, self.octu, self.child, self.seg0, self.seg1, s.ax, s.ay, s.az, s.r0x,
+                     s.r0y, s.r0z, s.g4pi, s.core2l2, res)
+        out[order] = res
         return out
 
 
@@ -248,70 +258,106 @@ def _octupole(dx, dy, dz, d2, o):
     return ux, uy, uz
 
 
+@nb.njit(cache=True)
+def _morton_order(q):
+    """Order of integer grid points q (n, 3), 0..1023, along the Z-order (Morton) curve."""
+    code = np.zeros(q.shape[0], dtype=np.int64)
+    for i in range(q.shape[0]):
+        c = 0
+        for b in range(10):
+            for k in range(3):
+                c |= ((q[i, k] >> b) & 1) << (3 * b + k)
+        code[i] = c
+    return np.argsort(code)
+
+
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def _tree_kernel(tx, ty, tz, roots, cx, cy, cz, far2, mx, my, mz, quad, octu, child, seg0, seg1,
+def _tree_kernel(tx, ty, tz, gstart, roots, cx, cy, cz, far_r, mx, my, mz, quad, octu, child, seg0, seg1,
                  ax, ay, az, r0x, r0y, r0z, g4pi, core2l2, out):
-    n = tx.size
-    for chunk in nb.prange((n + _CHUNK - 1) // _CHUNK):
+    """Dual traversal: one walk per group of nearby targets (centre g, radius rho); a node is far for
+    the whole group when |g - c| - rho > far_ratio r_node (so for each target), its expansion is then
+    evaluated at every target of the group; the group's near leaves are summed for each target."""
+    for grp in nb.prange(gstart.size - 1):
+        i0 = gstart[grp]
+        m = gstart[grp + 1] - i0
         stack = np.empty(_STACK, dtype=np.int64)
         near0 = np.empty(_NEAR, dtype=np.int64)
         near1 = np.empty(_NEAR, dtype=np.int64)
-        for i in range(chunk * _CHUNK, min(n, (chunk + 1) * _CHUNK)):
-            px = tx[i]
-            py = ty[i]
-            pz = tz[i]
-            sx = 0.0
-            sy = 0.0
-            sz = 0.0
-            top = 0
-            n_near = 0
-            for r in range(roots.size):
-                stack[top] = roots[r]
-                top += 1
-            while top > 0:
-                top -= 1
-                node = stack[top]
-                dx = px - cx[node]
-                dy = py - cy[node]
-                dz = pz - cz[node]
-                d2 = dx * dx + dy * dy + dz * dz
-                if d2 > far2[node]:
-                    ux, uy, uz = _dipole_quadrupole(dx, dy, dz, d2, mx[node], my[node], mz[node], quad[node])
-                    ox, oy, oz = _octupole(dx, dy, dz, d2, octu[node])
-                    sx += ux + ox
-                    sy += uy + oy
-                    sz += uz + oz
-                elif child[node, 0] < 0 and child[node, 1] < 0 and child[node, 2] < 0 and child[node, 3] < 0:
-                    if n_near < _NEAR:
-                        near0[n_near] = seg0[node]
-                        near1[n_near] = seg1[node]
-                        n_near += 1
-                    else:
-                        bx, by, bz = segment_block_sum(px, py, pz, seg0[node], seg1[node],
-                                                       ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
-                        sx += bx
-                        sy += by
-                        sz += bz
+        acc = np.zeros((m, 3))
+        gx = np.float32(0.0)
+        gy = np.float32(0.0)
+        gz = np.float32(0.0)
+        for t in range(m):
+            gx += tx[i0 + t]
+            gy += ty[i0 + t]
+            gz += tz[i0 + t]
+        gx /= m
+        gy /= m
+        gz /= m
+        rho2 = np.float32(0.0)
+        for t in range(m):
+            ex = tx[i0 + t] - gx
+            ey = ty[i0 + t] - gy
+            ez = tz[i0 + t] - gz
+            rho2 = max(rho2, ex * ex + ey * ey + ez * ez)
+        rho = np.sqrt(rho2)
+        top = 0
+        n_near = 0
+        for r in range(roots.size):
+            stack[top] = roots[r]
+            top += 1
+        while top > 0:
+            top -= 1
+            node = stack[top]
+            dx = gx - cx[node]
+            dy = gy - cy[node]
+            dz = gz - cz[node]
+            if np.sqrt(dx * dx + dy * dy + dz * dz) - rho > far_r[node]:
+                for t in range(m):
+                    ex = tx[i0 + t] - cx[node]
+                    ey = ty[i0 + t] - cy[node]
+                    ez = tz[i0 + t] - cz[node]
+                    e2 = ex * ex + ey * ey + ez * ez
+                    ux, uy, uz = _dipole_quadrupole(ex, ey, ez, e2, mx[node], my[node], mz[node], quad[node])
+                    ox, oy, oz = _octupole(ex, ey, ez, e2, octu[node])
+                    acc[t, 0] += ux + ox
+                    acc[t, 1] += uy + oy
+                    acc[t, 2] += uz + oz
+            elif child[node, 0] < 0 and child[node, 1] < 0 and child[node, 2] < 0 and child[node, 3] < 0:
+                if n_near < _NEAR:
+                    near0[n_near] = seg0[node]
+                    near1[n_near] = seg1[node]
+                    n_near += 1
                 else:
-                    for c in range(4):
-                        if child[node, c] >= 0:
-                            stack[top] = child[node, c]
-                            top += 1
-            if n_near > 0:  # adjacent leaves hold adjacent segments: long runs vectorise, 24-segment leaves do not
-                order = np.argsort(near0[:n_near])
-                k0 = near0[order[0]]
-                k1 = near1[order[0]]
-                for q in range(1, n_near + 1):
-                    if q < n_near and near0[order[q]] == k1:
-                        k1 = near1[order[q]]
-                        continue
-                    bx, by, bz = segment_block_sum(px, py, pz, k0, k1, ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
-                    sx += bx
-                    sy += by
-                    sz += bz
-                    if q < n_near:
-                        k0 = near0[order[q]]
-                        k1 = near1[order[q]]
-            out[i, 0] = sx
-            out[i, 1] = sy
-            out[i, 2] = sz
+                    for t in range(m):
+                        bx, by, bz = segment_block_sum(tx[i0 + t], ty[i0 + t], tz[i0 + t], seg0[node], seg1[node],
+                                                       ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
+                        acc[t, 0] += bx
+                        acc[t, 1] += by
+                        acc[t, 2] += bz
+            else:
+                for c in range(4):
+                    if child[node, c] >= 0:
+                        stack[top] = child[node, c]
+                        top += 1
+        if n_near > 0:  # adjacent leaves hold adjacent segments: long runs vectorise, 24-segment leaves do not
+            order = np.argsort(near0[:n_near])
+            k0 = near0[order[0]]
+            k1 = near1[order[0]]
+            for q in range(1, n_near + 1):
+                if q < n_near and near0[order[q]] == k1:
+                    k1 = near1[order[q]]
+                    continue
+                for t in range(m):
+                    bx, by, bz = segment_block_sum(tx[i0 + t], ty[i0 + t], tz[i0 + t], k0, k1,
+                                                   ax, ay, az, r0x, r0y, r0z, g4pi, core2l2)
+                    acc[t, 0] += bx
+                    acc[t, 1] += by
+                    acc[t, 2] += bz
+                if q < n_near:
+                    k0 = near0[order[q]]
+                    k1 = near1[order[q]]
+        for t in range(m):
+            out[i0 + t, 0] = acc[t, 0]
+            out[i0 + t, 1] = acc[t, 1]
+            out[i0 + t, 2] = acc[t, 2]

@@ -70,11 +70,11 @@ class BemSettings:
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
     # Biot-Savart of the wake by a tree code (lattice_tree.py): leaves of block_ages x block_span
     # rings summed directly near a target, a node's ring dipole + quadrupole + octupole beyond
-    # far_field_ratio node radii (0: all direct). Measured on instant 0 of the converged default
-    # wake against every segment direct (bench_bem): ratio 2.5 gives 0.52 % RMS velocity error at the
-    # markers and 0.45 % at the blade points; the dipole + quadrupole tree at ratio 4 gave 0.73 % /
-    # 0.74 % and took 1.36x as long.
-    far_field_ratio: float = 2.5
+    # far_field_ratio node radii of a whole target group (0: all direct). Measured side by side on
+    # instant 0 of the converged default wake against every segment direct: ratio 2 gives 0.41 % RMS
+    # velocity error at the markers and 0.71 % at the blade points, in 187 ms and 24 ms; the earlier
+    # per-target dipole + quadrupole tree at ratio 4: 0.73 % / 0.74 % in 403 ms / 77 ms.
+    far_field_ratio: float = 2.0
     block_ages: int = 3
     block_span: int = 3
 
