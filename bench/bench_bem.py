@@ -10,7 +10,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src" / "bvi_rotor_sim"))
 
-from bvi_rotor_sim.bem.biot_savart import SegmentSet, induced_velocity_textbook  # noqa: E402
+from bvi_rotor_sim.bem.biot_savart import SegmentSet, induced_velocity_textbook, lattice_segments  # noqa: E402
 from bvi_rotor_sim.bem.lattice_tree import LatticeTree  # noqa: E402
 from bvi_rotor_sim.bem.free_wake import FreeWakeInflow  # noqa: E402
 from bvi_rotor_sim.bem.rigid import rigid_kinematics  # noqa: E402
@@ -47,7 +47,7 @@ def run(quick: bool = True):
     fw.update(_kin(72))
     t_coarse = time.perf_counter() - t0
     w = fw.wake
-    parts = [w.segments(s) for s in range(0, 72, 18)]
+    parts = [lattice_segments(*w.lattice(s)) for s in range(0, 72, 18)]
     a, b, g = (np.concatenate(x) for x in zip(*parts))
     reps = 2 if quick else 3
     tgt = w.markers[0].reshape(-1, 3)
@@ -94,7 +94,7 @@ def run(quick: bool = True):
         t_full = time.perf_counter() - t0
         h = fw.history[-1]
         rows += [dict(name="default_free_wake_first_iteration", value=t_full, unit="s",
-                      note="15+15 x 18, 180 steps, 2 spirals: system build + 3 BEM sweeps + 1 wake relaxation"),
+                      note=f"15+15 x 18, 180 steps, 2 spirals: system build + {st.bem_sweeps} BEM sweep(s) + 1 wake relaxation"),
                  dict(name="default_first_iteration_factor", value=fw.factor_s, unit="s",
                       note=f"{fw.n_factorisations} blade systems built + LU-factored"),
                  dict(name="default_first_iteration_sweeps", value=h["bem_s"] - fw.factor_s, unit="s",
@@ -124,7 +124,6 @@ def _tree_rows(quick):
     if quick:
         tgt = tgt[::8]
     core = max(st.core_radius_chords, 2 * np.pi * ROTOR.radius_m / st.n_azimuth / ROTOR.chord_m) * ROTOR.chord_m
-    from bvi_rotor_sim.bem.biot_savart import lattice_segments
     direct = SegmentSet(*(np.concatenate(x) for x in zip(*[lattice_segments(m, g) for m, g in lats])), core)
     tree = LatticeTree(lats, core, block=(st.block_ages, st.block_span), far_ratio=st.far_field_ratio)
     direct.velocity(tgt[:4]), tree.velocity(tgt[:4])
@@ -137,7 +136,7 @@ def _tree_rows(quick):
                  note=f"every segment direct (SegmentSet): default wake instant, {tgt.shape[0]} markers x "
                       f"{direct.n} segments"),
             dict(name="wake_tree_speedup", value=t_direct / t_tree, unit="x",
-                 note=f"tree code ({st.block_ages}x{st.block_span}-ring leaves, dipole + quadrupole, ratio "
+                 note=f"tree code ({st.block_ages}x{st.block_span}-ring leaves, dipole + quadrupole + octupole, grouped walk, ratio "
                       f"{st.far_field_ratio:g}) vs direct, side by side; {t_tree:.3f} s per instant"),
             dict(name="wake_tree_rms_error", value=float(err), unit="-", note="RMS |dv| / RMS |v| vs direct")]
 
