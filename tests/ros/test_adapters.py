@@ -102,3 +102,25 @@ def test_acoustics_outputs_equal_the_core(bag):
     psig = f1a.compute_pressure(src, plane.points_m())
     ph, pspl = spectra.bpf_harmonics(psig, src.n_blades)
     np.testing.assert_allclose(nm["oaspl_db"], spectra.oaspl_db(pspl, ph).reshape(4, 5), rtol=1e-9)
+
+
+def test_rotor_node_idles_after_publishing_a_solution_enough_times(tmp_path):
+    """idle_after_revolutions = 1, idle_period_s = 3: revolutions 0..3 are then 3 s apart (the pause
+    that bounds the bag while the controller identifies); with no idling they would follow at once."""
+    import os
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env.setdefault("ROS_DOMAIN_ID", "42")
+    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+    rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
+                   "-p", "inflow:=uniform", "-p", "max_revolutions:=4", "-p", "revolution_period_s:=0.0",
+                   "-p", "idle_after_revolutions:=1", "-p", "idle_period_s:=3.0"], env, tmp_path / "rotor.log")
+    try:
+        assert wait_for_line(tmp_path / "rotor.log", "revolution 0, control step 0", 300), \
+            (tmp_path / "rotor.log").read_text()
+        t0 = time.monotonic()
+        rotor.wait(timeout=60)
+        elapsed = time.monotonic() - t0
+    finally:
+        stop(rotor)
+    assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
+    assert elapsed >= 8.5, elapsed  # three idle pauses of 3 s before revolution 3 ends the run

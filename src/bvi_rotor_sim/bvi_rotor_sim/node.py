@@ -8,7 +8,8 @@ new command (warm start from the baseline) and publishes that periodic revolutio
 at every revolution tick until the next command: the physics is identical and the loop is not paced by
 re-solving the same periodic state. /rotor/surface_pressure (MBs) goes out on the first revolution of
 each new solution and every `surface_every` revolutions (identical data in between would only fill the
-bag). Without a controller it keeps running on the last command.
+bag). After idle_after_revolutions ticks of one solution it ticks every idle_period_s until the next
+command. Without a controller it keeps running on the last command.
 """
 import copy
 import sys
@@ -33,6 +34,12 @@ PARAMETERS = [
     ("wait_for_subscribers_s", 30.0, "at most this long (s)", (0.0, 3600.0)),
     ("surface_every", 10, "surface pressure on the first revolution of each new solution and every k-th one",
      (1, 1_000_000)),
+    # Choice: once a solution has been published this many times, tick every idle_period_s: while the
+    # controller identifies (hours at the paper's resolution) 20 identical revolutions a second would
+    # write ~14 MB/s to the bag (measured, default case); a new command is applied at once either way.
+    ("idle_after_revolutions", 100, "revolutions of one solution at revolution_period_s before idling",
+     (1, 10_000_000)),
+    ("idle_period_s", 5.0, "wall-clock pause between revolution ticks once idle", (0.0, 3600.0)),
 ]
 
 
@@ -85,6 +92,7 @@ class RotorSimNode:
         self.baseline = None
         self.baseline_inflow = None  # converged baseline wake, copied for every command
         self._fresh = False
+        self._published = 0
         self.revolution = 0
         self.period_s = 2 * np.pi / self.case.omega_rad_s
         self.exit_code = 0
@@ -111,6 +119,7 @@ class RotorSimNode:
     def _solve(self, torque_nm):
         from bvi_rotor_sim.solver import solve_rotor
         self._fresh = True  # the next published revolution carries the new surface pressure
+        self._published = 0  # revolutions of this solution published so far
         t0 = time.perf_counter()
         with interruptible():
             if self.baseline is None:  # solved once per case, model and inflow for every process (cache folder)
@@ -191,8 +200,10 @@ class RotorSimNode:
             self.revolution += 1
             if self.p["max_revolutions"] and self.revolution >= self.p["max_revolutions"]:
                 break
-            end = time.monotonic() + self.p["revolution_period_s"]
-            while not stop.is_set() and time.monotonic() < end:
+            self._published += 1
+            idle = self._published >= self.p["idle_after_revolutions"]
+            end = time.monotonic() + self.p["idle_period_s" if idle else "revolution_period_s"]
+            while not stop.is_set() and time.monotonic() < end and not (idle and self.pending is not None):
                 spin(max(0.0, min(0.05, end - time.monotonic())))
         executor.remove_node(self.node)
 

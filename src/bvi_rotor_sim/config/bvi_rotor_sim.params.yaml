@@ -10,3 +10,5 @@ bvi_rotor_sim:
     wait_for_subscribers: 0       # before revolution 0, wait for this many /rotor/blade_state subscribers
     wait_for_subscribers_s: 30.0
     surface_every: 10             # surface pressure on the first revolution of a new solution and every k-th
+    idle_after_revolutions: 100   # revolutions of one solution at revolution_period_s, then ...
+    idle_period_s: 5.0            # ... one tick every idle_period_s until the next command (bounds the bag)
