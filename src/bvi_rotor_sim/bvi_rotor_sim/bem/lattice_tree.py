@@ -14,9 +14,9 @@ import numpy as np
 
 from .biot_savart import _INV_4PI, SegmentSet, _fill_all, segment_block_sum
 
-_STACK = 512  # traversal stack per target: roots + 3 x depth entries
+_STACK = 512  # traversal stack per target group: roots + 3 x depth entries
 _GROUP = 16  # targets per group (one tree walk), consecutive along the Morton curve
-_NEAR = 2048  # near leaves collected per target, merged into contiguous segment runs before summing
+_NEAR = 2048  # near leaves collected per target group, merged into contiguous segment runs before summing
 
 
 def _lattice_blocks(markers, gamma, block):
@@ -184,7 +184,7 @@ class LatticeTree:
         ts = t[order]
         tx, ty, tz = (np.ascontiguousarray(ts[:, k], dtype=np.float32) for k in range(3))
         gstart = np.append(np.arange(0, t.shape[0], _GROUP), t.shape[0]).astype(np.int64)
-        res = np.zeros_like(out)
+        res = np.empty_like(out)  # every row written by the kernel, in Morton order
         s = self.segments
         _tree_kernel(tx, ty, tz, gstart, self.roots, self.cx, self.cy, self.cz, self.far_r, self.mx, self.my,
                      self.mz, self.quad, self.octu, self.child, self.seg0, self.seg1, s.ax, s.ay, s.az, s.r0x,
@@ -219,7 +219,8 @@ def _dipole_quadrupole(dx, dy, dz, d2, mx, my, mz, q):
 
 @nb.njit(cache=True, fastmath=True, inline="always")
 def _octupole(dx, dy, dz, d2, o):
-    """Octupole term u_l = 1/2 O_ikj d_l d_i d_k d_j (1/r) (O symmetric in i, k; over 4 pi):
+    """Octupole term of the Taylor-expanded dipole kernel (Jackson, Classical Electrodynamics, Sec. 4.1):
+    u_l = 1/2 O_ikj d_l d_i d_k d_j (1/r) (O symmetric in i, k; over 4 pi):
     1/2 [105 s r / r^9 - 15 (2 v1 + v3 + r (t.r + 2 q.r)) / r^7 + 3 (2 q + t) / r^5], s = O[r, r, r],
     v1_l = O_lkj r_k r_j, v3_l = O_ikl r_i r_k, t_j = O_iij, q_i = O_ikk."""
     # P[i, j] = O_ikj r_k, O[i, k, j] at 9 i + 3 k + j
