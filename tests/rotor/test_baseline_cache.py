@@ -103,3 +103,16 @@ def test_free_wake_state_round_trip(tmp_path):
     loaded.update(kin(4.7))
     np.testing.assert_array_equal(solved.wake.mu, loaded.wake.mu)
     np.testing.assert_array_equal(solved.surface_pressure().pressure_pa, loaded.surface_pressure().pressure_pa)
+
+
+def test_code_hash_covers_the_numerical_core_not_the_node(tmp_path, monkeypatch):
+    import shutil
+    from bvi_rotor_sim import baseline_cache
+    pkg = tmp_path / "bvi_rotor_sim"
+    shutil.copytree(baseline_cache._PACKAGE, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(baseline_cache, "_PACKAGE", pkg)
+    before = baseline_cache.code_hash()
+    (pkg / "node.py").write_text((pkg / "node.py").read_text() + "\n# ROS layer edit\n")
+    assert baseline_cache.code_hash() == before
+    (pkg / "bem" / "wake.py").write_text((pkg / "bem" / "wake.py").read_text() + "\n# core edit\n")
+    assert baseline_cache.code_hash() != before

@@ -18,12 +18,14 @@ from pathlib import Path
 CACHE_ENV = "BVI_BASELINE_CACHE"
 _PACKAGE = Path(__file__).resolve().parent
 _NOT_CACHED = ("_systems", "_factored_nodes", "progress")  # LU factors (rebuilt on load), callbacks
+# Modules that do not take part in the solution: the ROS node, the standalone driver, the fan plot.
+_NOT_HASHED = ("node.py", "driver.py", "fanplot.py")
 
 
 def code_hash() -> str:
-    """sha256 of bvi_rotor_sim's Python sources (a code change invalidates every cached baseline)."""
+    """sha256 of the numerical core's Python sources (a change there invalidates every cached baseline)."""
     h = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*.py")):
+    for path in sorted(p for p in _PACKAGE.rglob("*.py") if p.relative_to(_PACKAGE).as_posix() not in _NOT_HASHED):
         h.update(path.relative_to(_PACKAGE).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
