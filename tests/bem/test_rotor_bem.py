@@ -88,6 +88,27 @@ def test_lu_factorisations_reused_for_small_blade_motion():
     assert counts == [per_update, per_update, 2 * per_update]
 
 
+def test_copy_shares_the_factored_solvers_only():
+    """deepcopy (every plant case, every re-solve) shares the read-only LU factors; a re-solve of the copy
+    leaves the original's systems, wake and inflow as they were, and gives the same field as the original."""
+    import copy
+    st = BemSettings.coarse(n_azimuth=36, max_iterations=1, free_wake=False)
+    fw = FreeWakeInflow(HOVER, st)
+    fw.update(_kin(HOVER, 36))
+    twin = copy.deepcopy(fw)
+    assert all(a["solver"] is b["solver"] for a, b in zip(fw._systems, twin._systems))
+    assert all(a is not b and a["centroid"] is not b["centroid"] for a, b in zip(fw._systems, twin._systems))
+    centroids, mu, inflow = fw._systems[0]["centroid"].copy(), fw.wake.mu.copy(), fw.induced_velocity_m_s()
+    moved = _kin(HOVER, 36, collective_rad=np.radians(6.2))  # within the refactor tolerance: systems reused
+    twin.update(moved)
+    np.testing.assert_array_equal(fw._systems[0]["centroid"], centroids)
+    np.testing.assert_array_equal(fw.wake.mu, mu)
+    np.testing.assert_array_equal(fw.induced_velocity_m_s(), inflow)
+    assert not np.array_equal(twin.wake.mu, mu)
+    fw.update(moved)
+    np.testing.assert_array_equal(fw.induced_velocity_m_s(), twin.induced_velocity_m_s())
+
+
 def test_far_wake_closure_repeats_the_last_spiral_shifted():
     """far_wake_closure_spirals = 2: two copies of the last free spiral, each moved by that spiral's
     own displacement over one revolution of age, with the periodic ring strengths; relaxed markers unchanged."""

@@ -6,6 +6,7 @@ periodic trailing-edge jumps; (2) free-wake velocities at all markers (far + nea
 doublets as vortex rings, Rankine core); (3) relaxation of the periodic wake geometry along its
 characteristics. Stops when the induced field and the wake geometry change less than tolerance.
 """
+import copy
 import time
 
 import numpy as np
@@ -76,6 +77,17 @@ class FreeWakeInflow(InflowModel):
         return cls(BemRotor.from_case(case), settings or settings_from_case(case),
                    psi_rad=azimuth_grid(case), r_m=aero_stations(case)[0],
                    thrust_n=case.thrust_target_n, progress=progress)
+
+    def __deepcopy__(self, memo):
+        """A copy that shares the LU-factored Morino solvers (read-only once factored; 80 MB per instant,
+        3.6 GB at the paper's resolution) and copies everything else, the system dicts included."""
+        for sysm in self._systems or ():
+            memo[id(sysm["solver"])] = sysm["solver"]
+        new = type(self).__new__(type(self))
+        memo[id(self)] = new
+        for name, value in self.__dict__.items():
+            setattr(new, name, copy.deepcopy(value, memo))
+        return new
 
     # ---- InflowModel -------------------------------------------------------------------------
     def update(self, kinematics) -> float:
