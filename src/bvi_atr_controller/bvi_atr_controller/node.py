@@ -99,7 +99,8 @@ class ControllerNode:
         t0 = time.perf_counter()
         from .farm_client import wire_key
         with interruptible():
-            _, key, inverse = build_plant(self.p["plant"], self.cfg, self.p["case_file"] or None)  # solves the baseline
+            plant, key, inverse = build_plant(self.p["plant"], self.cfg, self.p["case_file"] or None)  # solves the baseline
+        del plant  # the workers evaluate the cases: its baseline wake (~4 GB at the paper's resolution) is not needed here
         key = wire_key(key)
         self._log(f"plant {key}: ready in {time.perf_counter() - t0:.1f} s")
         cases = self.cfg.design.cases()
