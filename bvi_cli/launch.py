@@ -29,7 +29,8 @@ PARAMS = {
 # input alone at +-0.2 deg, 2 combined cases: 19 coarse free-wake re-solves of ~10 s) and a coarser
 # noise map; everything else as configured.
 QUICK_CONTROLLER_OVERRIDES = {"weights.wz_per_db2": [1.0] * 4 + [0.0] * 8, "identification.amplitudes_deg": [0.2],
-                              "identification.n_combined": 2}
+                              "identification.n_combined": 2,
+                              "weights.wu_per_rad2": 1.0e7}  # tuned on the coarse T (~150 dB/rad at BPF 6-9)
 
 
 def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
