@@ -150,7 +150,9 @@ def identification_quality(stem, degree: int, u_final_rad=None, z_final_db=None,
     if u_final_rad is not None and z_final_db is not None and np.all(np.isfinite(z_final_db)):
         pred = g.predict(np.asarray(u_final_rad))
         meas, z0 = np.asarray(z_final_db, float), np.asarray(g.z0_db, float)
-        w = np.ones(pred.size) if wz_per_db2 is None else np.asarray(wz_per_db2, float)
+        w = np.ones(pred.size) if wz_per_db2 is None else np.asarray(wz_per_db2, float).reshape(-1)
+        if w.size == 1:  # one value weighs every output alike, as the controller reads it (config.py)
+            w = np.full(pred.size, w[0])
         if w.shape != pred.shape:
             raise ValueError(f"weights.wz_per_db2 has {w.size} values, the database {pred.size} outputs")
         on = w > 0

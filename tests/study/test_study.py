@@ -182,3 +182,7 @@ def test_identification_quality_counts_only_the_weighted_outputs(tmp_path):
     assert q_w["measured_mean_dz_db"] == pytest.approx(np.mean((a @ u)[:2]), abs=1e-9)
     with pytest.raises(ValueError, match="wz_per_db2 has 2 values"):
         identification_quality(stem, 2, u, measured, wz_per_db2=[1.0, 1.0])
+    # the default controller.yaml gives one value for all outputs (the default study failed on it)
+    q_scalar = identification_quality(stem, 2, u, measured, wz_per_db2=1.0)
+    assert q_scalar["weighted_outputs"] == [0, 1, 2]
+    assert q_scalar["prediction_rms_error_db"] == pytest.approx(q_all["prediction_rms_error_db"])
