@@ -35,7 +35,7 @@ PARAMETERS = [
     ("surface_every", 10, "surface pressure on the first revolution of each new solution and every k-th one",
      (1, 1_000_000)),
     # Choice: once a solution has been published this many times, tick every idle_period_s: while the
-    # controller identifies (hours at the paper's resolution) 20 identical revolutions a second would
+    # controller identifies (32 min at the paper's resolution, measured) 20 identical revolutions a second would
     # write ~14 MB/s to the bag (measured, default case); a new command is applied at once either way.
     ("idle_after_revolutions", 100, "revolutions of one solution at revolution_period_s before idling",
      (1, 10_000_000)),
