@@ -30,7 +30,7 @@ PARAMS = {
 # noise map; everything else as configured.
 QUICK_CONTROLLER_OVERRIDES = {"weights.wz_per_db2": [1.0] * 4 + [0.0] * 8, "identification.amplitudes_deg": [0.2],
                               "identification.n_combined": 2,
-                              "weights.wu_per_rad2": 1.0e7}  # tuned on the coarse T (~150 dB/rad at BPF 6-9)
+                              "weights.wu_per_rad2": 1.0e8}  # coarse T at the mic under the window (62 dB/deg): the loop on it settles at max |u| 0.22 deg, twist 0.37 deg
 
 
 def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:

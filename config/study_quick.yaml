@@ -5,7 +5,7 @@ case_overrides: {}               # dotted keys of the case YAML (a generated cas
 workers: 2
 controller_overrides:            # each input alone at +-0.2 deg, 2 combined cases (as `demo --quick`)
   weights.wz_per_db2: [1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # BPF 6-9 only: the coarse case's 72 steps carry BPF content up to 72 / (2 x 4) = 9
-  weights.wu_per_rad2: 1.0e7     # tuned on the coarse T (~150 dB/rad at BPF 6-9), as `demo --quick`
+  weights.wu_per_rad2: 1.0e8     # tuned on the coarse T at the mic under the window (62 dB/deg), as `demo --quick`
   identification.amplitudes_deg: [0.2]
   identification.n_combined: 2
 stages:

@@ -32,7 +32,7 @@ def test_bad_config_values_named(key, value, needle):
 
 def test_database_reused_and_loop_converges(tmp_path):
     # Wu sized for this synthetic plant (|T| ~ 1e3 dB/rad): its optimum stays inside the safety limits (the
-    # default is tuned on the paper-resolution rotor's ~1950 dB/rad, --quick's 1e7 on the coarse ~150 dB/rad).
+    # default is tuned on the paper-resolution rotor's ~7100 dB/rad, --quick's 1e8 on the coarse ~3600 dB/rad).
     cfg = load_config(overrides={"weights.wu_per_rad2": 1.0e8})
     plant = QuadraticPlant(12, 8, seed=3)
     db = ensure_database(cfg, plant, plant.key, tmp_path / "db")

@@ -120,3 +120,14 @@ def test_every_case_warm_starts_from_the_same_baseline_wake():
     assert seen[0][:2] == (True, 1)  # baseline: a fresh inflow, one pass
     assert [s[1] for s in seen[1:]] == [2, 2]  # each case: a copy of the converged baseline wake, one more pass
     assert seen[1][2] is not seen[2][2] and seen[0][2] not in (seen[1][2], seen[2][2])  # distinct objects
+
+
+def test_database_digest_covers_the_plant_chain_not_the_control_law():
+    from bvi_atr_controller.farm_client import plant_chain_files
+    names = {(f.parent.name, f.name) for f in plant_chain_files()}
+    for must in [("bvi_atr_controller", "plant.py"), ("bvi_atr_controller", "inverse.py"),
+                 ("bvi_atr_controller", "harmonics.py"), ("bvi_rotor_sim", "solver.py"), ("bvi_acoustics", "f1a.py")]:
+        assert must in names, must
+    for left_out in [("bvi_atr_controller", "multicyclic.py"), ("bvi_atr_controller", "safety.py"),
+                     ("bvi_atr_controller", "config.py"), ("bvi_rotor_sim", "node.py"), ("bvi_acoustics", "plots.py")]:
+        assert left_out not in names, left_out

@@ -1,15 +1,19 @@
 # Observers for bvi_acoustics, hub axes (x aft, y starboard/advancing, z up), metres.
 # The controller microphone is always first (the controller reads BPF harmonics 6-17 there).
 microphones:
-  # Rear end of the left (port, y < 0, retreating-side) skid of a 40 % Bo105 model fuselage,
-  # below the retreating-side BVI region psi ~ 300-330 deg. Full-scale Bo105: skid track ~2.5 m,
-  # skid bottom ~3.0 m below the rotor hub, skid rear end ~2 m aft of the mast; x 0.4 ->
-  # (0.8, -0.5, -1.2) m, i.e. r = 0.94 m = 0.47 R under psi = 328 deg. Fixed to the hub/fuselage.
+  # Rear end of the left (port, y < 0, retreating-side) skid, "just below the retreating side region
+  # of the disk rotor affected by strong BVI, where the controller is actuated" (paper Sec. 3).
+  # Choice: directly below the control window's centre, psi = 290 deg, at the monitored section
+  # r = 0.87 R (x = r cos psi, y = r sin psi), at skid depth 1.2 m: the paper's functional statement
+  # outranks a Bo105 skid geometry. The earlier (0.8, -0.5, -1.2) m (0.47 R, psi 328 deg, from that
+  # geometry) sits inboard of the BVI: the default loop cut BVISPL there by 0.41 dB and raised it
+  # behind the rotor by 0.46 dB (mean, x > R); per-input re-solves put its BVISPL gradient nearly
+  # orthogonal (cos 0.20) to that of the region behind the rotor. Fixed to the hub/fuselage.
   - name: controller_mic
-    position_m: [0.8, -0.5, -1.2]
+    position_m: [0.60, -1.64, -1.2]
   # Mirror on the right (advancing-side) skid, as used by Patt et al. (for comparison only).
   - name: right_skid_mic
-    position_m: [0.8, 0.5, -1.2]
+    position_m: [0.60, 1.64, -1.2]
 planes:
   # frame "wind": the plane is horizontal in wind-tunnel axes (contains the freestream direction
   # and the hub y axis; tilted with the shaft relative to the hub disc), as for the HART II

@@ -16,17 +16,35 @@ from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, messag
 from .database import Database, DatabaseError, Progress, case_key
 
 
+# Modules a database case runs through: rotor and acoustics cores, and the controller's plant chain.
+# Choice: the control law (multicyclic, safety, identification fit, config) is left out, so tuning it
+# keeps the database (37 cases, 32 min at the paper's resolution); ROS adapters, drivers, plots too.
+_NOT_IN_CASES = ("node.py", "worker_node.py", "farm_client.py", "driver.py", "plots.py", "fanplot.py")
+_CONTROLLER_PLANT_CHAIN = ("plant.py", "inverse.py", "harmonics.py")
+
+
+def plant_chain_files() -> list:
+    """The Python sources whose code a database case executes (what core_code_digest hashes)."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[3]
+    files = []
+    for pkg in ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller"):
+        for f in sorted((root / "src" / pkg / pkg).rglob("*.py")):
+            if f.name in _NOT_IN_CASES or (pkg == "bvi_atr_controller" and f.name not in _CONTROLLER_PLANT_CHAIN):
+                continue
+            files.append(f)
+    return files
+
+
 def core_code_digest() -> str:
-    """sha256 of the three cores' Python sources (not the ROS adapters)."""
+    """sha256 of plant_chain_files(): a worker running other code, or a changed solver, must not be mixed in."""
     import hashlib
     from pathlib import Path
     root = Path(__file__).resolve().parents[3]
     h = hashlib.sha256()
-    for pkg in ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller"):
-        for f in sorted((root / "src" / pkg / pkg).rglob("*.py")):
-            if f.name not in ("node.py", "worker_node.py", "farm_client.py"):
-                h.update(f.relative_to(root).as_posix().encode())
-                h.update(f.read_bytes())
+    for f in plant_chain_files():
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
     return h.hexdigest()[:16]
 
 

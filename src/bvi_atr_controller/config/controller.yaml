@@ -8,7 +8,7 @@ outputs:
   bpf_harmonics: [6, 17]      # z = SPL (dB) of BPF harmonics 6..17 at the controller microphone (12 values)
 weights:                      # J = z'Wz z + u'Wu u; scalar or a list of diagonal values
   wz_per_db2: 1.0
-  wu_per_rad2: 5.0e7           # tuned on the identified T of the paper-resolution rotor (|T| ~ 1950 dB/rad at BPF 6-17, 13x the coarse case's): the loop on that model settles at max |u| 0.10 deg, twist 0.25 deg, inside the identified +-0.2 deg; 1e7 (the coarse tuning, kept by --quick) took u to 0.6 deg, beyond the identified range, onto the 1 deg twist limit, and raised BVISPL at the mic by 1.8 dB (default demo, measured)
+  wu_per_rad2: 2.0e8           # paper-resolution rotor, mic under the window: |T| ~ 7100 dB/rad at BPF 6-17 (linear, per-input re-solves of +0.2 deg); the loop on that model settles at max |u| 0.14 deg, inside the identified +-0.2 deg (1e7, the coarse tuning kept by --quick, drove u onto the 1 deg twist limit at the paper's resolution)
 convergence:
   du_tol_rad: 1.0e-5          # |u_n - u_(n-1)| (2-norm), about 5.7e-4 deg
   dj_tol_rel: 1.0e-3          # |J_n - J_(n-1)| / J_(n-1)
