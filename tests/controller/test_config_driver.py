@@ -55,3 +55,11 @@ def test_driver_main_writes_results(tmp_path, capsys):
     data = np.load(tmp_path / "run" / "controller_history.npz")
     assert data["torque_nm"].shape == (2, 180) and data["u_rad"].shape[1] == 8
     assert "case 37 of 37" in capsys.readouterr().out
+
+
+def test_worker_plant_defers_the_baseline_until_a_case_arrives():
+    from pathlib import Path
+    from bvi_atr_controller.driver import build_plant
+    case = Path(__file__).resolve().parents[2] / "src" / "bvi_rotor_sim" / "config" / "hart2_coarse.yaml"
+    plant, key, inverse = build_plant("rotor", load_config(), str(case), need_inverse=False)
+    assert inverse is None and plant._baseline is None and key == plant.key and key.startswith("rotor-")

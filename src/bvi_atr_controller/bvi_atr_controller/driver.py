@@ -76,8 +76,9 @@ def write_results(out, history, model, db, names):
     return summary
 
 
-def build_plant(kind: str, cfg, case_path=None):
-    """(evaluate, plant_key, inverse or None)."""
+def build_plant(kind: str, cfg, case_path=None, need_inverse: bool = True):
+    """(evaluate, plant_key, inverse); need_inverse=False gives None for the rotor plant and leaves its
+    baseline unloaded until the first evaluate (an idle worker then holds neither the time nor the memory)."""
     if kind == "synthetic":
         from .inverse import TorsionInverse
         from .synthetic import QuadraticPlant, synthetic_torsion_operator
@@ -85,7 +86,7 @@ def build_plant(kind: str, cfg, case_path=None):
         return plant, plant.key, TorsionInverse(synthetic_torsion_operator(), cfg.window, cfg.include_baseline_residual)
     from .plant import RotorPlant
     plant = RotorPlant.from_case_file(case_path, cfg)
-    return plant, plant.key, plant.inverse
+    return plant, plant.key, (plant.inverse if need_inverse else None)
 
 
 def main(argv=None) -> int:

@@ -44,7 +44,7 @@ class WorkerNode:
             raise ParameterError(f"parameter 'config_file': {exc}") from None
         try:
             from .farm_client import wire_key
-            self.evaluate, key, _ = build_plant(self.p["plant"], cfg, self.p["case_file"] or None)
+            self.evaluate, key, _ = build_plant(self.p["plant"], cfg, self.p["case_file"] or None, need_inverse=False)
             self.key = wire_key(key)
         except ValueError as exc:  # CaseError and friends are ValueErrors naming file/key/value
             raise ParameterError(f"parameter 'case_file': {exc}") from None
