@@ -37,7 +37,8 @@ REASONS = {
     "weights": "W_z, W_u (controller.yaml) are not published: the control effort (|u|, tip twist) scales with "
                "W_u; the paper's values are unknown",
     "mic": "controller microphone position: the paper gives none; ours is below the control window's centre "
-           "(psi 290 deg, 0.87 R) at skid depth 1.2 m (src/bvi_acoustics/config/observers.yaml); the plane response depends on it",
+           "(psi 290 deg, 0.87 R) at skid depth 1.2 m (src/bvi_acoustics/config/observers.yaml); "
+           "the plane response depends on it",
     "resolution": "resolution: the window [260, 320] deg holds 30 azimuth samples at 180 steps per revolution "
                   "(12 at the coarse case's 72: window harmonics above 6 alias), the wake and blade panels set how "
                   "sharp a BVI impulse can be",
