@@ -239,6 +239,13 @@ def _findings(analyses, numbers) -> list:
                     line += " -> the identified T (with W_u) gives almost no predicted benefit: weights or T too small."
                 else:
                     line += "."
+        ratios = {k: c["window_amplitude"][k] / u["window_amplitude"][k] for k in (4, 5)
+                  if u["window_amplitude"].get(k) and k in c["window_amplitude"]}
+        if ratios and d_mic < 0 and all(r > 1 for r in ratios.values()):
+            line += (" The window harmonics "
+                     + ", ".join(f"{k} (x{r:.2f})" for k, r in ratios.items())
+                     + " of Cn M^2 at 0.87 R grew where the paper's fell: the microphone's noise came down through other"
+                     " changes of the loads (phases, other harmonics or radii), not a smaller 24/30-per-rev amplitude.")
         out.append(line)
     return out
 
