@@ -8,7 +8,7 @@ outputs:
   bpf_harmonics: [6, 17]      # z = SPL (dB) of BPF harmonics 6..17 at the controller microphone (12 values)
 weights:                      # J = z'Wz z + u'Wu u; scalar or a list of diagonal values
   wz_per_db2: 1.0
-  wu_per_rad2: 2.0e8           # paper-resolution rotor, mic under the window: |T| ~ 7100 dB/rad at BPF 6-17 (linear, per-input re-solves of +0.2 deg); the loop on that model settles at max |u| 0.14 deg, inside the identified +-0.2 deg (1e7, the coarse tuning kept by --quick, drove u onto the 1 deg twist limit at the paper's resolution)
+  wu_per_rad2: 2.0e8           # paper-resolution rotor, mic under the window (|T| ~ 7100 dB/rad at BPF 6-17): the loop on the identified model settles at max |u| 0.14 deg, inside the identified +-0.2 deg; measured in the default study: 5 steps, -2.50 dB BVISPL at the mic, twist 0.55 deg; 1e8 took u past 0.2 deg and J oscillated (ROS loop, 6 steps); --quick uses 1e8 (coarse T)
 convergence:
   du_tol_rad: 1.0e-5          # |u_n - u_(n-1)| (2-norm), about 5.7e-4 deg
   dj_tol_rel: 1.0e-3          # |J_n - J_(n-1)| / J_(n-1)
