@@ -1,7 +1,8 @@
 """Diagnostic (not a test): how the controller microphone and the noise plane respond to each control input.
 
-Re-solves the default case from its cached only-torsion baseline at u = 0 and at u_j = +AMP deg for each
-of the 8 inputs (TorsionInverse torques, as the identification does), radiates each solution to the
+Re-solves the default case from its only-torsion baseline (cache/baselines/, solved there first if
+missing, ~7 min) at u = 0 and at u_j = +AMP deg for each of the 8 inputs, through the identification's
+RotorPlant (TorsionInverse torques, warm start from the baseline), radiates each solution to the
 microphones of config/observers.yaml, to --mic candidates and to the paper's plane, and prints, per
 microphone, the linear multicyclic optimum u = -(T'T + Wu I)^-1 T'z0 (capped at AMP) with its predicted
 BVISPL change at the microphone and behind the rotor (plane x > R). About 1 min per re-solve.
@@ -9,7 +10,7 @@ BVISPL change at the microphone and behind the rotor (plane x > R). About 1 min 
     .venv/bin/python validation/mic_response.py [--amp-deg 0.2] [--wu 5e7 2e8] [--mic X,Y,Z ...] [--work DIR]
 """
 import argparse
-import copy
+import os
 import pickle
 import sys
 import time
@@ -23,19 +24,11 @@ sys.path[:0] = [str(ROOT / "src" / p) for p in ("bvi_rotor_sim", "bvi_atr_contro
 
 
 def solve_cases(case, amp_rad, work: Path):
-    """Surface pressures of u = 0 (key -1) and u_j = amp_rad (key j), cached as pickles in `work`."""
-    from bvi_rotor_sim.baseline_cache import baseline_key
-    from bvi_rotor_sim.solver import solve_rotor
-    from bvi_rotor_sim.torsion_only import torsion_operator
-    from bvi_atr_controller.harmonics import WindowSpec
-    from bvi_atr_controller.inverse import TorsionInverse
-    path = ROOT / "cache" / "baselines" / f"{baseline_key(case, 'torsion_only', 'free_wake')}.pkl"
-    if not path.exists():
-        raise SystemExit(f"{path}: no cached only-torsion baseline of this code; run `python3 bvi.py demo` first")
-    stored = pickle.load(open(path, "rb"))
-    base, inflow = stored["solution"], stored["inflow"]
-    inflow.factor_systems()
-    inverse = TorsionInverse(torsion_operator(case, base), WindowSpec(), True)
+    """Surface pressures of u = 0 (key -1) and u_j = amp_rad (key j), cached as pickles in `work`; solved
+    by the identification's own RotorPlant (shared cached baseline, warm start, torsion inverse)."""
+    os.environ.setdefault("BVI_BASELINE_CACHE", str(ROOT / "cache" / "baselines"))
+    from bvi_atr_controller.plant import RotorPlant
+    plant = RotorPlant(case, "torsion_only")
     surfaces = {}
     for j in [-1] + list(range(8)):
         out = work / f"surface_{j}_{amp_rad:.6f}.pkl"
@@ -44,8 +37,7 @@ def solve_cases(case, amp_rad, work: Path):
             if j >= 0:
                 u[j] = amp_rad
             t0 = time.perf_counter()
-            sol = solve_rotor(case, model="torsion_only", torque_nm=inverse.torque_nm(u), inflow=copy.deepcopy(inflow),
-                              initial=base)
+            sol = plant.evaluate(u).solution
             print(f"input {j}: re-solved in {time.perf_counter() - t0:.0f} s, converged {sol.converged}", flush=True)
             pickle.dump(sol.surface, open(out, "wb"))
         surfaces[j] = pickle.load(open(out, "rb"))
@@ -83,9 +75,10 @@ def main(argv=None):
     behind = (x > case.radius_m).ravel()
     g_plane = np.stack([(res[j].map.bvispl_db - base.map.bvispl_db).ravel() / amp for j in range(8)], 1)
     print(f"per input j: d(BVISPL behind the rotor, mean)/du_j, dB/deg: {np.round(np.radians(g_plane[behind].mean(0)), 2)}")
+    z_cols = [list(base.harmonics).index(k) for k in range(6, 18)]  # z = BPF 6..17 (controller.yaml outputs)
     for i, (name, pos) in enumerate(zip(mics.names, mics.position_m)):
-        z0 = base.spl_db[i, 5:17]  # BPF 6..17
-        t = np.stack([(res[j].spl_db[i, 5:17] - z0) / amp for j in range(8)], 1)
+        z0 = base.spl_db[i, z_cols]
+        t = np.stack([(res[j].spl_db[i, z_cols] - z0) / amp for j in range(8)], 1)
         g_mic = np.array([(res[j].bvispl_db[i] - base.bvispl_db[i]) / amp for j in range(8)])
         cos = g_mic @ g_plane[behind].mean(0) / np.linalg.norm(g_mic) / np.linalg.norm(g_plane[behind].mean(0))
         print(f"{name} at {np.round(pos, 2).tolist()} m: BVISPL {base.bvispl_db[i]:.1f} dB, |T| {np.linalg.norm(t):.0f} "
