@@ -111,7 +111,8 @@ def test_copy_shares_the_factored_solvers_only():
 
 def test_far_wake_closure_repeats_the_last_spiral_shifted():
     """far_wake_closure_spirals = 2: two copies of the last free spiral, each moved by that spiral's
-    own displacement over one revolution of age, with the periodic ring strengths; relaxed markers unchanged."""
+    displacement over one revolution of age averaged over the azimuth steps, with the periodic ring
+    strengths; relaxed markers unchanged. A contracting hover wake: the copies keep the last spiral's radii."""
     from bvi_rotor_sim.bem.wake import PeriodicWake, momentum_inflow_m_s
     st = BemSettings.coarse(far_wake_closure_spirals=2)
     g = BladeGeometry(_kin(HOVER, st.n_azimuth), HOVER, st)
@@ -121,10 +122,37 @@ def test_far_wake_closure_repeats_the_last_spiral_shifted():
     m, gam = w.lattice(i)
     assert m.shape == (3 * n + 1, st.n_spanwise + 1, 3) and gam.shape == (3 * n, st.n_spanwise)
     assert np.array_equal(m[: n + 1], w.markers[i])
-    shift = w.markers[i, n] - w.markers[i, 0]
+    contraction = np.linspace(1.0, 0.8, n + 1)[None, :, None, None]  # radius 0.8 of the TE's after one revolution
+    w.markers[..., :2] *= contraction
+    m, gam = w.lattice(i)
+    r = np.hypot(m[..., 0], m[..., 1])
+    assert np.allclose(r[2 * n + 1:], r[1:n + 1]) and np.allclose(r[n + 1:2 * n + 1], r[1:n + 1])
+    shift = (w.markers[:, n] - w.markers[:, 0]).mean(0)
+    assert shift[:, 2].max() < -0.1 and np.abs(shift[:, :2]).max() < 1e-9  # descent only
     assert np.allclose(m[n + 1:2 * n + 1], w.markers[i, 1:] + shift)
     assert np.allclose(m[2 * n + 1:], w.markers[i, 1:] + 2 * shift)
     assert np.array_equal(gam[n:2 * n], gam[:n]) and np.array_equal(gam[:n], w.ring_gamma(i))
     m1, g1 = w.lattice(i, first_ring=1)
     assert np.array_equal(m1, m[1:]) and np.array_equal(g1, gam[1:])
     assert w.markers.shape[1] == n + 1  # the closure is never relaxed
+
+
+def test_blade_core_applies_from_its_age_on(hover_prescribed):
+    """blade_core_min_age_deg = 45: the blade's own young trailed legs keep the physical core. The
+    prescribed hover wake is > 0.1 m below the disc from 45 deg of age on, farther than the 0.5 c core:
+    the split field equals the physical-core field, while a 0.5 c core on every age weakens the tip
+    strips' downwash (their control points lie ~1 cm from the tip leg)."""
+    import copy
+    fw = hover_prescribed[0]
+
+    def strip_inflow(**kw):
+        twin = copy.deepcopy(fw)
+        twin.settings = twin.settings.with_(**kw)
+        twin.blade_core_m = max(twin.core_m, twin.settings.blade_core_chords * HOVER.chord_m)
+        return twin.lifting_line_loads()["inflow_m_s"][..., 2].mean(0)
+
+    physical = strip_inflow()
+    split = strip_inflow(blade_core_chords=0.5, blade_core_min_age_deg=45.0)
+    wide = strip_inflow(blade_core_chords=0.5)
+    assert np.allclose(split, physical, rtol=0.01, atol=0.01 * np.abs(physical).max())
+    assert abs(wide[-1]) < 0.8 * abs(physical[-1])

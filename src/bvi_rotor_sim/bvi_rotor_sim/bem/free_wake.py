@@ -201,8 +201,7 @@ class FreeWakeInflow(InflowModel):
             self.factor_systems()
         for sysm in self._systems:
             steps = sysm["steps"]
-            far = self._lattices([w.lattice(s, first_ring=1) for s in steps], self.blade_core_m)
-            u_i = far.velocity(sysm["centroid"])
+            u_i = self._blade_point_velocity([w.lattice(s, first_ring=1) for s in steps], sysm["centroid"], 1)
             sigma = ((sysm["v_b"] - rotor.v_inf - u_i) * sysm["normal"]).sum(1)
             phi = sysm["solver"].solve(sigma)
             for k, s in enumerate(steps):
@@ -217,6 +216,18 @@ class FreeWakeInflow(InflowModel):
         st = self.settings
         return LatticeTree(lattices, core_m, block=(st.block_ages, st.block_span),
                            far_ratio=st.far_field_ratio, direct=direct)
+
+    def _blade_point_velocity(self, lattices, targets, first_ring=0):
+        """Wake velocity at blade points: blade_core_m on rings of age >= blade_core_min_age_deg, the
+        physical core on the younger ones (ring sets superpose exactly, split at that age)."""
+        st = self.settings
+        k = int(round(st.blade_core_min_age_deg / 360.0 * st.n_azimuth)) - first_ring
+        if k <= 0 or self.blade_core_m == self.core_m:
+            return self._lattices(lattices, self.blade_core_m).velocity(targets)
+        young = [(m[:k + 1], g[:k]) for m, g in lattices]
+        old = [(m[k:], g[k:]) for m, g in lattices]
+        return (self._lattices(young, self.core_m).velocity(targets)
+                + self._lattices(old, self.blade_core_m).velocity(targets))
 
     def _blade_segments(self, s):
         """Blade-1 doublets at step s as vortex rings (body lattice + end caps)."""
@@ -271,9 +282,9 @@ class FreeWakeInflow(InflowModel):
         out = np.zeros(targets.shape)
         for i in range(n // nb):
             steps = self._instant(i)
-            segs = self._lattices([w.lattice(s, row0=g.quarter_chord_m[s]) for s in steps], self.blade_core_m)
             tgt = np.stack([targets[s] for s in steps])
-            vel = segs.velocity(tgt.reshape(-1, 3)).reshape(tgt.shape)
+            vel = self._blade_point_velocity([w.lattice(s, row0=g.quarter_chord_m[s]) for s in steps],
+                                             tgt.reshape(-1, 3)).reshape(tgt.shape)
             for k, s in enumerate(steps):
                 out[s] = vel[k]
         return out

@@ -22,10 +22,14 @@ class BemSettings:
     sheet_core_factor: float = 1.0
     # Rankine core (chords) of the wake velocity at blade points (BEM boundary condition, section
     # inflow) where it exceeds the physical core; 0: the physical core. Choice: 0 by default (BVI
-    # miss distances ~0.5 c must stay resolved); hover on the coarse grid needs ~0.5 c (one coarse
-    # wake-panel width), or the previous blade's tip vortex passing ~1 cm from the next blade's
-    # control points makes the Picard iteration oscillate and diverge (tests/bem/test_hover.py).
+    # miss distances ~0.5 c must stay resolved); the coarse hover test uses 0.5 c on wake older than
+    # 45 deg: the previous blade's vortex passes ~2 cm under the next blade as a chain of 1.4 c straight
+    # segments (kappa 1.06 with the physical core, 1.15 with 0.5 c; tests/bem/test_hover.py).
     blade_core_chords: float = 0.0
+    # ... applied to wake of this age (deg) and older; the younger wake keeps the physical core (0: all
+    # ages). Choice for hover: half the blade spacing, so a blade's own trailed legs next to its tip
+    # strips keep the physical core (tip loss) while the previous blade's vortex gets the wide one.
+    blade_core_min_age_deg: float = 0.0
     # Blades in the free-wake velocity: "lifting_line" (bound vortex at the quarter chord, wake
     # attached to it; choice: compact, no spurious surface-doublet velocities at markers passing
     # a blade) or "panels" (surface doublets as vortex rings).
@@ -98,6 +102,8 @@ class BemSettings:
                   ("far_wake_closure_spirals", 0 <= self.far_wake_closure_spirals <= 50, "in [0, 50]"),
                   ("core_radius_chords", 0.0 < self.core_radius_chords < 1.0, "in (0, 1)"),
                   ("blade_core_chords", 0.0 <= self.blade_core_chords < 2.0, "in [0, 2)"),
+                  ("blade_core_min_age_deg", 0.0 <= self.blade_core_min_age_deg < 360.0 * self.n_spirals,
+                   f"in [0, {360 * self.n_spirals}) (the free wake's age)"),
                   ("sheet_core_factor", 0.0 <= self.sheet_core_factor <= 3.0, "in [0, 3]"),
                   ("max_iterations", self.max_iterations >= 1, ">= 1"),
                   ("iterations_per_pass", self.iterations_per_pass >= 1, ">= 1"),

@@ -71,7 +71,10 @@ class PeriodicWake:
             m[0] = row0
         if self.n_closure_rings:
             last = m[-self.n - 1:]  # the last free spiral, ages J - n .. J
-            shift = last[-1] - last[0]  # its displacement over one revolution of age, per span node
+            # Its displacement over one revolution of age per span node, averaged over the azimuth
+            # steps: the translation (descent, convection); the radial contraction, which points another
+            # way at each step, cancels (per step, 8 copies of it carried the hover tip vortex across the axis).
+            shift = (self.markers[:, -1] - self.markers[:, -self.n - 1]).mean(0)
             copies = [last[1:] + k * shift for k in range(1, self.n_closure_rings // self.n + 1)]
             m = np.concatenate([m] + copies)
         return m[first_ring:], self.ring_gamma(i, self.n_rings + self.n_closure_rings)[first_ring:]
