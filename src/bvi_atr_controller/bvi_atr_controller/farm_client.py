@@ -16,24 +16,24 @@ from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, messag
 from .database import Database, DatabaseError, Progress, case_key
 
 
-# Modules a database case runs through: rotor and acoustics cores, and the controller's plant chain.
-# Choice: the control law (multicyclic, safety, identification fit, config) is left out, so tuning it
-# keeps the database (37 cases, 32 min at the paper's resolution); ROS adapters, drivers, plots too.
-_NOT_IN_CASES = ("node.py", "worker_node.py", "farm_client.py", "driver.py", "plots.py", "fanplot.py")
+# Modules a database case runs through: the rotor core (the files its baseline cache hashes), the
+# acoustics core and the controller's plant chain. Choice: the control law (multicyclic, safety,
+# identification fit, config) is left out, so tuning it keeps the database (37 cases, 32 min at the
+# paper's resolution); ROS adapters, drivers and plots too.
+_ACOUSTICS_NOT_IN_CASES = ("node.py", "driver.py", "plots.py")
 _CONTROLLER_PLANT_CHAIN = ("plant.py", "inverse.py", "harmonics.py")
 
 
 def plant_chain_files() -> list:
     """The Python sources whose code a database case executes (what core_code_digest hashes)."""
     from pathlib import Path
-    root = Path(__file__).resolve().parents[3]
-    files = []
-    for pkg in ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller"):
-        for f in sorted((root / "src" / pkg / pkg).rglob("*.py")):
-            if f.name in _NOT_IN_CASES or (pkg == "bvi_atr_controller" and f.name not in _CONTROLLER_PLANT_CHAIN):
-                continue
-            files.append(f)
-    return files
+
+    from bvi_rotor_sim.baseline_cache import core_source_files
+    src = Path(__file__).resolve().parents[3] / "src"
+    acoustics = [f for f in sorted((src / "bvi_acoustics" / "bvi_acoustics").rglob("*.py"))
+                 if f.name not in _ACOUSTICS_NOT_IN_CASES]
+    controller = [src / "bvi_atr_controller" / "bvi_atr_controller" / name for name in _CONTROLLER_PLANT_CHAIN]
+    return core_source_files() + acoustics + controller
 
 
 def core_code_digest() -> str:

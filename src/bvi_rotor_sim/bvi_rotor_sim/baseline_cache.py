@@ -22,10 +22,15 @@ _NOT_CACHED = ("_systems", "_factored_nodes", "progress")  # LU factors (rebuilt
 _NOT_HASHED = ("node.py", "driver.py", "fanplot.py")
 
 
+def core_source_files() -> list:
+    """The rotor package's Python sources that take part in a solution (also the controller's database key)."""
+    return sorted(p for p in _PACKAGE.rglob("*.py") if p.relative_to(_PACKAGE).as_posix() not in _NOT_HASHED)
+
+
 def code_hash() -> str:
     """sha256 of the numerical core's Python sources (a change there invalidates every cached baseline)."""
     h = hashlib.sha256()
-    for path in sorted(p for p in _PACKAGE.rglob("*.py") if p.relative_to(_PACKAGE).as_posix() not in _NOT_HASHED):
+    for path in core_source_files():
         h.update(path.relative_to(_PACKAGE).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
