@@ -5,7 +5,7 @@ controller's 1 deg limit), and one identification case (0.2 deg on the first con
 torques from the torsion inverse, as the plant commands them).
 
 Full run: the default case (paper resolution) with the only-torsion model; --quick: the coarse case.
-Standalone: python3 bench/bench_coupled.py [--full] [--model full|torsion_only]
+Standalone: python3 bench/bench_coupled.py [--full] [--model full|torsion_only] [--torque-nm 50]
 """
 import copy
 import resource
@@ -75,10 +75,10 @@ def solve_pair(case, model="torsion_only", torque_amplitude_nm=50.0):
     return base, fw, stats, sol, re
 
 
-def run(quick: bool = True, model: str = "torsion_only"):
+def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0):
     name = "hart2_coarse" if quick else "hart2_default"
     case = load_case(_ROOT / "src" / "bvi_rotor_sim" / "config" / f"{name}.yaml")
-    base, fw, st, sol, re = solve_pair(case, model)
+    base, fw, st, sol, re = solve_pair(case, model, torque_nm)
     del sol
     _, ident = resolve(case, base, fw, identification_torque_nm(case, base), model, "identification case")
     target = "" if quick else "; target < 10 min"
@@ -93,7 +93,7 @@ def run(quick: bool = True, model: str = "torsion_only"):
                       f"{st['factorisations']} LU factorisations, converged {st['converged']}, thrust "
                       f"{st['thrust_n']:.1f} N, inflow change {np.round(st['inflow_history'], 4).tolist()}{target}"
                       + (f"; {st['message']}" if st["message"] else "")),
-            dict(name=f"{name} {model}: re-solve after an ATR torque change (50 N m 24/rev)", value=re["wall_s"],
+            dict(name=f"{name} {model}: re-solve after an ATR torque change ({torque_nm:g} N m 24/rev)", value=re["wall_s"],
                  unit="s", note=resolve_note(re)),
             dict(name=f"{name} {model}: re-solve of one identification case (u_1 = 0.2 deg)", value=ident["wall_s"],
                  unit="s", note=resolve_note(ident)),
@@ -105,5 +105,6 @@ def run(quick: bool = True, model: str = "torsion_only"):
 
 if __name__ == "__main__":
     model = sys.argv[sys.argv.index("--model") + 1] if "--model" in sys.argv else "torsion_only"
-    for row in run(quick="--full" not in sys.argv, model=model):
+    torque = float(sys.argv[sys.argv.index("--torque-nm") + 1]) if "--torque-nm" in sys.argv else 50.0
+    for row in run(quick="--full" not in sys.argv, model=model, torque_nm=torque):
         print(f"{row['name']:70s} {row['value']:10.4g} {row['unit']:4s} {row['note']}")
