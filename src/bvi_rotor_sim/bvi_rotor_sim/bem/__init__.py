@@ -11,6 +11,8 @@ panels, morino, mesh      quad source/doublet influence, Morino solver, NACA 4/5
 wake, geometry, pressure  periodic wake markers/relaxation, blade mesh on the azimuth grid,
                           surface gradient + unsteady Bernoulli.
 rigid.rigid_kinematics    BladeKinematics of a rigid blade (tests, benchmarks).
+hover                     hover free wake (solve_hover, HOVER_SETTINGS) against momentum theory and
+                          Landgrebe's generalised wake.
 
 SurfacePressureData panel order: index c * n_spanwise + s, c = 0..n_chordwise-1 from the
 trailing edge along the lower surface to the leading edge and back along the upper surface,

@@ -24,7 +24,7 @@ class BemSettings:
     # inflow) where it exceeds the physical core; 0: the physical core. Choice: 0 by default (BVI
     # miss distances ~0.5 c must stay resolved); the coarse hover test uses 0.5 c on wake older than
     # 45 deg: the previous blade's vortex passes ~2 cm under the next blade as a chain of 1.4 c straight
-    # segments (kappa 1.06 with the physical core, 1.15 with 0.5 c; tests/bem/test_hover.py).
+    # segments (kappa 1.06 with the physical core, 1.15 with 0.5 c; bem/hover.py).
     blade_core_chords: float = 0.0
     # ... applied to wake of this age (deg) and older; the younger wake keeps the physical core (0: all
     # ages). Choice for hover: half the blade spacing, so a blade's own trailed legs next to its tip
@@ -37,7 +37,7 @@ class BemSettings:
     # Far-wake closure: the last free spiral repeated this many times, each copy shifted by that
     # spiral's own displacement over one revolution of age (constant descent, no further
     # contraction), as sources only. Choice: 0 in forward flight (the paper's 2-spiral wake, carried
-    # ~2 R aft); hover needs it, its wake stays under the disc (tests/bem/test_hover.py).
+    # ~2 R aft); hover needs it, its wake stays under the disc (bem/hover.py).
     far_wake_closure_spirals: int = 0
     airfoil: str = "23012"
     free_wake: bool = True
@@ -52,7 +52,7 @@ class BemSettings:
     # Choice: one BEM sweep per wake relaxation, TE jumps not under-relaxed. Measured (coarse preset,
     # HART II-like descent): the same iteration counts as 3 sweeps at 0.5 (16 fresh, 9 re-solve),
     # TE jumps within 0.2 % RMS and markers within 1.3 mm RMS of it, a third of the sweep cost.
-    # Hover (wake under the disc) needs 3 sweeps at 0.5 (tests/bem/test_hover.py).
+    # Hover (wake under the disc) needs 3 sweeps at 0.5 (bem/hover.py).
     bem_sweeps: int = 1
     # RMS change per iteration: wake markers (over R; 5e-3 R = 1 cm < the core) and TE jumps.
     # Choice: the markers' change is taken over the first revolution of wake age, the wake that
