@@ -1,11 +1,14 @@
 """Hover free wake at the paper's blade grid (hart2_default.yaml: 15 + 15 chordwise, 18 spanwise, 180
 steps), 1 free spiral + 8 closure spirals (bem/hover.py). Kept apart from the unit tests (not in CI):
-about 17 min on the 2-core machine.
+about 12 min on the 2-core machine.
 
 Choice: the wake's self-convection core is 2.5 x the tip marker spacing (0.17 m, the coarse test's
 absolute value): with 1 x (0.07 m at 180 steps) the TE jumps grow from iteration 7 on and the iteration
 diverges (measured d_mu 0.036, 0.041, 0.057, 0.098, 0.235 at iterations 6-10); on the coarse blade
 grid with 180 steps the same 2.5 x converges in 11 iterations.
+Measured (2026-12-14, 722 s): converged in 11 iterations, kappa 1.131 at T = 2272 N; tip r/R 0.945,
+0.892, 0.816 against Landgrebe's 0.933, 0.887, 0.832 at 90, 180, 360 deg; descent 0.010, 0.053,
+0.226 R against 0.013, 0.094, 0.255 R.
 
     python3 bvi.py test validation
 """
