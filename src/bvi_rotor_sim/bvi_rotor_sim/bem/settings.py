@@ -24,7 +24,7 @@ class BemSettings:
     # inflow) where it exceeds the physical core; 0: the physical core. Choice: 0 by default (BVI
     # miss distances ~0.5 c must stay resolved); the coarse hover test uses 0.5 c on wake older than
     # 45 deg: the previous blade's vortex passes ~2 cm under the next blade as a chain of 1.4 c straight
-    # segments (kappa 1.06 with the physical core, 1.15 with 0.5 c; bem/hover.py).
+    # segments (kappa 1.06 with the physical core, 1.15 with 0.5 c from 45 deg on; bem/hover.py).
     blade_core_chords: float = 0.0
     # ... applied to wake of this age (deg) and older; the younger wake keeps the physical core (0: all
     # ages). Choice for hover: half the blade spacing, so a blade's own trailed legs next to its tip
@@ -35,8 +35,8 @@ class BemSettings:
     # a blade) or "panels" (surface doublets as vortex rings).
     blade_in_wake: str = "lifting_line"
     # Far-wake closure: the last free spiral repeated this many times, each copy shifted by that
-    # spiral's own displacement over one revolution of age (constant descent, no further
-    # contraction), as sources only. Choice: 0 in forward flight (the paper's 2-spiral wake, carried
+    # spiral's displacement over one revolution of age averaged over the azimuth steps (constant
+    # descent, no further contraction), as sources only. Choice: 0 in forward flight (the paper's 2-spiral wake, carried
     # ~2 R aft); hover needs it, its wake stays under the disc (bem/hover.py).
     far_wake_closure_spirals: int = 0
     airfoil: str = "23012"
