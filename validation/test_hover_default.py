@@ -50,6 +50,7 @@ def test_wake_contracts_and_descends_as_landgrebe(hover_default):
     from bvi_rotor_sim.bem.hover import tip_path_against_landgrebe
     fw, _, case = hover_default
     (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, case.twist_deg)
-    print("r/R", np.round(r, 3), "Landgrebe", np.round(r_ref, 3), "z/R", np.round(z, 3), "Landgrebe", np.round(z_ref, 3))
+    print("r/R", np.round(r, 3), "Landgrebe", np.round(r_ref, 3))
+    print("z/R", np.round(z, 3), "Landgrebe", np.round(z_ref, 3))
     assert np.all(np.abs(r - r_ref) < 0.03)
     assert np.all(np.abs(z - z_ref) < 0.05) and np.all(np.diff(z) < 0)
