@@ -23,24 +23,24 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def hover_default():
     from bvi_rotor_sim.bem.free_wake import settings_from_case
-    from bvi_rotor_sim.bem.hover import HOVER_SETTINGS, solve_hover
+    from bvi_rotor_sim.bem.hover import HOVER_SETTINGS, induced_power_factor, solve_hover
     from bvi_rotor_sim.case import load_case
 
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml")
     st = settings_from_case(case, **HOVER_SETTINGS, sheet_core_factor=2.5, max_iterations=16)
-    return solve_hover(case, st, progress=lambda h: print(f"hover iteration {h['iteration']}: d_mu {h['d_mu']:.4f} "
-                                                           f"d_wake {h['d_wake']:.4f}", flush=True)), st, case
+    fw = solve_hover(case, st, progress=lambda h: print(f"hover iteration {h['iteration']}: d_mu {h['d_mu']:.4f} "
+                                                        f"d_wake {h['d_wake']:.4f}", flush=True))
+    return fw, st, case, induced_power_factor(fw)
 
 
 def test_hover_converges(hover_default):
-    fw, st, _ = hover_default
+    fw, st, _, _ = hover_default
     assert fw.converged, [(round(h["d_mu"], 4), round(h["d_wake"], 4)) for h in fw.history]
 
 
 def test_induced_power_factor_vs_momentum(hover_default):
     """Issue: kappa in 1.10-1.20 (Leishman, Ch. 3)."""
-    from bvi_rotor_sim.bem.hover import induced_power_factor
-    kappa, thrust_n = induced_power_factor(hover_default[0])
+    kappa, thrust_n = hover_default[3]
     print(f"kappa {kappa:.3f} at T = {thrust_n:.0f} N")
     assert 1.10 <= kappa <= 1.20
 
@@ -48,8 +48,8 @@ def test_induced_power_factor_vs_momentum(hover_default):
 def test_wake_contracts_and_descends_as_landgrebe(hover_default):
     """Tolerances as the coarse test: 0.03 R on the radius, 0.05 R on the descent at 90, 180, 360 deg."""
     from bvi_rotor_sim.bem.hover import tip_path_against_landgrebe
-    fw, _, case = hover_default
-    (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, case.twist_deg)
+    fw, _, case, (_, thrust_n) = hover_default
+    (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, thrust_n, case.twist_deg)
     print("r/R", np.round(r, 3), "Landgrebe", np.round(r_ref, 3))
     print("z/R", np.round(z, 3), "Landgrebe", np.round(z_ref, 3))
     assert np.all(np.abs(r - r_ref) < 0.03)

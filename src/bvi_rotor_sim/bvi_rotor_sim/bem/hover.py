@@ -62,12 +62,13 @@ def landgrebe_tip_path(age_rad, thrust_coefficient, solidity, twist_deg, n_blade
     return r, z
 
 
-def tip_path_against_landgrebe(fw: FreeWakeInflow, twist_deg, age_deg=(90.0, 180.0, 360.0)):
-    """(r/R, z/R) of blade 1's tip markers at step 0 and Landgrebe's at the same ages and computed C_T."""
+def tip_path_against_landgrebe(fw: FreeWakeInflow, thrust_n, twist_deg, age_deg=(90.0, 180.0, 360.0)):
+    """(r/R, z/R) of blade 1's tip markers at step 0 and Landgrebe's at the same ages and at the C_T
+    of thrust_n (the computed thrust, from induced_power_factor)."""
     rotor, n = fw.rotor, fw.settings.n_azimuth
     ages = np.rint(np.asarray(age_deg) / 360.0 * n).astype(int)
     tip = fw.tip_vortex_path_m(0)
-    ct = thrust_coefficient(fw.lifting_line_loads()["thrust_n"], rotor)
+    ct = thrust_coefficient(thrust_n, rotor)
     sigma = rotor.n_blades * rotor.chord_m / (np.pi * rotor.radius_m)
     ref = landgrebe_tip_path(2 * np.pi * ages / n, ct, sigma, twist_deg, rotor.n_blades)
     own = (np.hypot(tip[ages, 0], tip[ages, 1]) / rotor.radius_m, (tip[ages, 2] - tip[0, 2]) / rotor.radius_m)
