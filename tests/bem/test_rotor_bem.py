@@ -148,7 +148,6 @@ def test_blade_core_applies_from_its_age_on(hover_prescribed):
     def strip_inflow(**kw):
         twin = copy.deepcopy(fw)
         twin.settings = twin.settings.with_(**kw)
-        twin.blade_core_m = max(twin.core_m, twin.settings.blade_core_chords * HOVER.chord_m)
         return twin.lifting_line_loads()["inflow_m_s"][..., 2].mean(0)
 
     physical = strip_inflow()

@@ -52,7 +52,6 @@ class FreeWakeInflow(InflowModel):
         self.settings.validate(rotor.n_blades)
         self.progress = progress
         self.core_m = self.settings.core_radius_chords * rotor.chord_m
-        self.blade_core_m = max(self.core_m, self.settings.blade_core_chords * rotor.chord_m)
         spacing = rotor.radius_m * 2 * np.pi / self.settings.n_azimuth  # tip markers along age
         self.sheet_core_m = max(self.core_m, self.settings.sheet_core_factor * spacing)
         self.wake = None
@@ -70,6 +69,11 @@ class FreeWakeInflow(InflowModel):
         if self._psi is not None and self._r is not None:  # momentum start, before any update
             self._inflow = np.zeros((self._psi.size, self._r.size, 3))
             self._inflow[..., 2] = -momentum_inflow_m_s(thrust_n, rotor)
+
+    @property
+    def blade_core_m(self):
+        """Rankine core of the wake velocity at blade points (BemSettings.blade_core_chords, >= the physical core)."""
+        return max(self.core_m, self.settings.blade_core_chords * self.rotor.chord_m)
 
     @classmethod
     def from_case(cls, case, settings=None, progress=None):
