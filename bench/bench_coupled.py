@@ -1,10 +1,15 @@
 """Trimmed, converged free-wake aeroelastic solution (solve_rotor + FreeWakeInflow) and re-solves
-after an ATR torque change from the converged state, as the rotor node and the plant do it: a 50 N m
-24/rev torque on both actuators (2.3 deg peak-to-peak tip twist at the paper's resolution, beyond the
-controller's 1 deg limit), and one identification case (0.2 deg on the first control input, the
-torques from the torsion inverse, as the plant commands them).
+after an ATR torque change from the converged state, as the rotor node and the plant do it:
+- the controller's commands at its limits (controller.yaml: 1 deg peak twist increment of every torsion
+  coordinate, 300 N m peak torque), the largest torque change the rotor node re-solves from its
+  converged baseline: each of the 8 inputs alone and 2 combined (fixed random signs), scaled onto the
+  limits by the controller's own step limiter, torques from the torsion inverse;
+- one identification case (0.2 deg on the first control input);
+- a stress case the controller never commands: a 50 N m 24/rev torque over the whole revolution
+  (2.3 deg peak-to-peak tip twist at the paper's resolution, beyond the 1 deg limit).
 
-Full run: the default case (paper resolution) with the only-torsion model; --quick: the coarse case.
+Full run: the default case (paper resolution) with the only-torsion model; --quick: the coarse case
+(its controller-limit sweep: the first input only).
 Standalone: python3 bench/bench_coupled.py [--full] [--model full|torsion_only] [--torque-nm 50]
 """
 import copy
@@ -36,14 +41,32 @@ def _wake_log(fw, label):
     return log
 
 
+def _controller_and_inverse(case, base):
+    """The configured controller (controller.yaml, a zero gradient: only its limits are used) and the
+    torsion inverse of this baseline, as the plant builds it."""
+    from bvi_atr_controller.config import load_config, make_controller
+    from bvi_atr_controller.inverse import TorsionInverse
+    cfg = load_config()
+    inverse = TorsionInverse(torsion_operator(case, base), cfg.window, cfg.include_baseline_residual)
+    return make_controller(cfg, np.zeros((cfg.n_outputs, cfg.window.n_controls)), inverse), inverse
+
+
 def identification_torque_nm(case, base, input_index=0, amplitude_deg=0.2):
     """Torques of one identification case: u_j = amplitude (controller defaults), via the torsion inverse."""
-    from bvi_atr_controller.harmonics import WindowSpec
-    from bvi_atr_controller.inverse import TorsionInverse
-    window = WindowSpec()
-    u = np.zeros(2 * len(window.harmonics) * window.n_coordinates)
+    ctrl, inverse = _controller_and_inverse(case, base)
+    u = np.zeros(ctrl.n_u)
     u[input_index] = np.radians(amplitude_deg)
-    return TorsionInverse(torsion_operator(case, base), window, True).torque_nm(u)
+    return inverse.torque_nm(u)
+
+
+def controller_limit_torque_nm(case, base, direction):
+    """(torques, u, message) of the command u along direction, scaled onto the controller's limits
+    (controller.yaml: peak twist increment of every torsion coordinate, peak torque) by its own step
+    limiter from u = 0: the largest torque change the rotor node re-solves from its converged baseline."""
+    ctrl, inverse = _controller_and_inverse(case, base)
+    d = np.asarray(direction, float)
+    u, message = ctrl.limit_step(np.zeros(ctrl.n_u), d * (10 * ctrl.limits.max_twist_rad / np.abs(d).max()))
+    return inverse.torque_nm(u), u, message
 
 
 def resolve(case, base, fw, torque, model="torsion_only", label="re-solve"):
@@ -75,12 +98,24 @@ def solve_pair(case, model="torsion_only", torque_amplitude_nm=50.0):
     return base, fw, stats, sol, re
 
 
+def controller_limit_directions(n_u=8, n_combined=2, seed=6):
+    """(name, direction) of the limit sweep: each input alone, then combined with fixed random signs."""
+    rng = np.random.default_rng(seed)
+    return ([(f"u_{j + 1}", np.eye(n_u)[j]) for j in range(n_u)]
+            + [(f"combined #{k + 1}", rng.choice([-1.0, 1.0], n_u)) for k in range(n_combined)])
+
+
 def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0):
     name = "hart2_coarse" if quick else "hart2_default"
     case = load_case(_ROOT / "src" / "bvi_rotor_sim" / "config" / f"{name}.yaml")
     base, fw, st, sol, re = solve_pair(case, model, torque_nm)
     del sol
     _, ident = resolve(case, base, fw, identification_torque_nm(case, base), model, "identification case")
+    sweep = []
+    for label, direction in controller_limit_directions()[:1 if quick else None]:
+        torque, u, _ = controller_limit_torque_nm(case, base, direction)
+        _, r = resolve(case, base, fw, torque, model, f"controller limit {label}")
+        sweep.append(dict(r, label=label, u_peak_deg=float(np.degrees(np.abs(u).max()))))
     target = "" if quick else "; target < 10 min"
 
     def resolve_note(r):
@@ -88,15 +123,30 @@ def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0
                 f"converged {r['converged']}, peak torque {r['torque_max_nm']:.1f} N m, tip twist change "
                 f"{r['tip_p2p_deg']:.2f} deg peak-to-peak" + ("" if quick else "; target < 2 min")
                 + (f"; {r['message']}" if r["message"] else ""))
+    walls = np.array([r["wall_s"] for r in sweep])
+    worst = sweep[int(walls.argmax())]
+    each = ", ".join(f"{r['label']} {r['wall_s']:.0f} s ({r['passes']}/{r['wake_iterations']}, "
+                     f"{r['tip_p2p_deg']:.2f} deg, {r['torque_max_nm']:.0f} N m{'' if r['converged'] else ', NOT converged'})"
+                     for r in sweep)
     rows = [dict(name=f"{name} {model}: trimmed converged free-wake solution", value=st["wall_s"], unit="s",
                  note=f"{st['passes']} coupling passes, {st['wake_iterations']} wake iterations, "
                       f"{st['factorisations']} LU factorisations, converged {st['converged']}, thrust "
                       f"{st['thrust_n']:.1f} N, inflow change {np.round(st['inflow_history'], 4).tolist()}{target}"
                       + (f"; {st['message']}" if st["message"] else "")),
-            dict(name=f"{name} {model}: re-solve after an ATR torque change ({torque_nm:g} N m 24/rev)", value=re["wall_s"],
-                 unit="s", note=resolve_note(re)),
+            dict(name=f"{name} {model}: re-solve of a controller command at its limits, slowest of {len(sweep)}",
+                 value=float(walls.max()), unit="s",
+                 note=f"{worst['label']}: " + resolve_note(worst) + f"; {sum(r['converged'] for r in sweep)} of "
+                      f"{len(sweep)} converged")]
+    if len(sweep) > 1:
+        rows.append(dict(name=f"{name} {model}: re-solve of a controller command at its limits, median of {len(sweep)}",
+                         value=float(np.median(walls)), unit="s",
+                         note="name wall (passes/wake iterations, tip twist change peak-to-peak, peak torque): " + each))
+    rows += [
             dict(name=f"{name} {model}: re-solve of one identification case (u_1 = 0.2 deg)", value=ident["wall_s"],
                  unit="s", note=resolve_note(ident)),
+            dict(name=f"{name} {model}: re-solve after a {torque_nm:g} N m 24/rev torque over the whole revolution "
+                      "(stress case beyond the controller's limits)", value=re["wall_s"], unit="s",
+                 note=resolve_note(re)),
             dict(name=f"{name} {model}: peak memory", value=_peak_rss_gib(), unit="GiB",
                  note="peak RSS of the process (solver + one deep copy for the re-solve)"
                       + ("" if quick else "; target < 8 GiB"))]

@@ -136,7 +136,7 @@ class Controller:
     def _torque_of(self, u):
         return None if self.inverse is None else self.inverse.torque_nm(u)
 
-    def _limit(self, u_start, u_new):
+    def limit_step(self, u_start, u_new):
         """Scale the step u_start -> u_new back into the twist/torque limits; (u, message)."""
         notes, s = [], 1.0
         du = u_new - u_start
@@ -198,7 +198,7 @@ class Controller:
                                         "last command stays in force")
         u_law = update(self.u, z, t_matrix, self.wz, self.wu)
         try:
-            u_new, lim_msg = self._limit(self._feasible_start(self.u), u_law)
+            u_new, lim_msg = self.limit_step(self._feasible_start(self.u), u_law)
         except SafetyError as exc:
             return self._result(t_start, z_db=z, cost=j_now, state="fault", message=f"{exc}; last command stays in force")
         if lim_msg:
