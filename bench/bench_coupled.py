@@ -13,6 +13,7 @@ Full run: the default case (paper resolution) with the only-torsion model; --qui
 Standalone: python3 bench/bench_coupled.py [--full] [--model full|torsion_only] [--torque-nm 50]
 """
 import copy
+import itertools
 import resource
 import sys
 import time
@@ -34,9 +35,13 @@ def _peak_rss_gib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
 
 
-def _wake_log(fw, label):
+def _wake_log(label):
+    """Progress printer of one solve; it holds no reference to the inflow (a cycle through it would keep
+    every re-solve's refactored blade systems, 3.6 GB each at the paper's resolution, until a gc pass)."""
+    count = itertools.count(1)
+
     def log(h):
-        print(f"[{label}] wake iteration {len(fw.history)}: d_mu {h['d_mu']:.2e} d_wake {h['d_wake']:.2e} (older spirals {h['d_wake_old']:.2e}) "
+        print(f"[{label}] wake iteration {next(count)}: d_mu {h['d_mu']:.2e} d_wake {h['d_wake']:.2e} (older spirals {h['d_wake_old']:.2e}) "
               f"(sweeps {h['bem_s']:.1f} s, wake {h['wake_s']:.1f} s)", flush=True)
     return log
 
@@ -73,7 +78,7 @@ def resolve(case, base, fw, torque, model="torsion_only", label="re-solve"):
     """Re-solve from a copy of the converged state (solution, stats)."""
     fw2 = copy.deepcopy(fw)
     n0 = len(fw2.history)
-    fw2.progress = _wake_log(fw2, label)
+    fw2.progress = _wake_log(label)
     t0 = time.perf_counter()
     sol = solve_rotor(case, model=model, torque_nm=torque, inflow=fw2, initial=base)
     tip = np.degrees(sol.tip_torsion_rad - base.tip_torsion_rad)
@@ -85,7 +90,7 @@ def resolve(case, base, fw, torque, model="torsion_only", label="re-solve"):
 def solve_pair(case, model="torsion_only", torque_amplitude_nm=50.0):
     """(baseline solution, its inflow, stats) and the re-solve (solution, stats) after a torque change."""
     fw = FreeWakeInflow.from_case(case)
-    fw.progress = _wake_log(fw, "baseline")
+    fw.progress = _wake_log("baseline")
     t0 = time.perf_counter()
     base = solve_rotor(case, model=model, inflow=fw)
     t_base = time.perf_counter() - t0
@@ -142,14 +147,14 @@ def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0
                          value=float(np.median(walls)), unit="s",
                          note="name wall (passes/wake iterations, tip twist change peak-to-peak, peak torque): " + each))
     rows += [
-            dict(name=f"{name} {model}: re-solve of one identification case (u_1 = 0.2 deg)", value=ident["wall_s"],
-                 unit="s", note=resolve_note(ident)),
-            dict(name=f"{name} {model}: re-solve after a {torque_nm:g} N m 24/rev torque over the whole revolution "
-                      "(stress case beyond the controller's limits)", value=re["wall_s"], unit="s",
-                 note=resolve_note(re)),
-            dict(name=f"{name} {model}: peak memory", value=_peak_rss_gib(), unit="GiB",
-                 note="peak RSS of the process (solver + one deep copy for the re-solve)"
-                      + ("" if quick else "; target < 8 GiB"))]
+        dict(name=f"{name} {model}: re-solve of one identification case (u_1 = 0.2 deg)", value=ident["wall_s"],
+             unit="s", note=resolve_note(ident)),
+        dict(name=f"{name} {model}: re-solve after a {torque_nm:g} N m 24/rev torque over the whole revolution "
+                  "(stress case beyond the controller's limits)", value=re["wall_s"], unit="s",
+             note=resolve_note(re)),
+        dict(name=f"{name} {model}: peak memory", value=_peak_rss_gib(), unit="GiB",
+             note="peak RSS of the process (solver + one deep copy for the re-solve)"
+                  + ("" if quick else "; target < 8 GiB"))]
     return rows
 
 

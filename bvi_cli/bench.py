@@ -40,21 +40,24 @@ def discover(only=None) -> list:
 
 
 def _merge_sections(path, lines, replaced) -> list:
-    """--only: keep the other sections of an existing file, under the machine details of their run."""
+    """--only: keep the other sections of an existing file, each under the machine details of the run
+    that measured it (the file's Machine block, or the earlier-run block it sits under)."""
     try:
         old = open(path).read().split("\n## ")
     except OSError:
         return lines
     title = lambda part: part.split("\n", 1)[0].strip()
-    skip = {"Machine", "Sections from an earlier run"}
-    kept = [part.rstrip("\n") for part in old[1:] if title(part) not in replaced | skip]
-    if not kept:
-        return lines
-    machine = [p for p in old[1:] if title(p) in ("Machine", "Sections from an earlier run")][:1]
-    lines += ["", "## Sections from an earlier run", ""]
-    if machine:
-        lines += [l for l in machine[0].split("\n")[1:] if l.startswith("- ")]
-    return lines + [line for part in kept for line in ("", "## " + part)]
+    groups = []  # [machine lines, kept sections] per run, in file order
+    for part in old[1:]:
+        if title(part) in ("Machine", "Sections from an earlier run"):
+            groups.append(([l for l in part.split("\n")[1:] if l.startswith("- ")], []))
+        elif title(part) not in replaced and groups:
+            groups[-1][1].append(part.rstrip("\n"))
+    for machine, kept in groups:
+        if kept:
+            lines += ["", "## Sections from an earlier run", ""] + machine
+            lines += [line for part in kept for line in ("", "## " + part)]
+    return lines
 
 
 def main(argv) -> int:
