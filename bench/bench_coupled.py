@@ -64,11 +64,10 @@ def identification_torque_nm(case, base, input_index=0, amplitude_deg=0.2):
     return inverse.torque_nm(u)
 
 
-def controller_limit_torque_nm(case, base, direction):
+def controller_limit_torque_nm(ctrl, inverse, direction):
     """(torques, u, message) of the command u along direction, scaled onto the controller's limits
     (controller.yaml: peak twist increment of every torsion coordinate, peak torque) by its own step
     limiter from u = 0: the largest torque change the rotor node re-solves from its converged baseline."""
-    ctrl, inverse = _controller_and_inverse(case, base)
     d = np.asarray(direction, float)
     u, message = ctrl.limit_step(np.zeros(ctrl.n_u), d * (10 * ctrl.limits.max_twist_rad / np.abs(d).max()))
     return inverse.torque_nm(u), u, message
@@ -103,7 +102,7 @@ def solve_pair(case, model="torsion_only", torque_amplitude_nm=50.0):
     return base, fw, stats, sol, re
 
 
-def controller_limit_directions(n_u=8, n_combined=2, seed=6):
+def controller_limit_directions(n_u, n_combined=2, seed=6):
     """(name, direction) of the limit sweep: each input alone, then combined with fixed random signs."""
     rng = np.random.default_rng(seed)
     return ([(f"u_{j + 1}", np.eye(n_u)[j]) for j in range(n_u)]
@@ -116,11 +115,12 @@ def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0
     base, fw, st, sol, re = solve_pair(case, model, torque_nm)
     del sol
     _, ident = resolve(case, base, fw, identification_torque_nm(case, base), model, "identification case")
+    ctrl, inverse = _controller_and_inverse(case, base)
     sweep = []
-    for label, direction in controller_limit_directions()[:1 if quick else None]:
-        torque, u, _ = controller_limit_torque_nm(case, base, direction)
+    for label, direction in controller_limit_directions(ctrl.n_u)[:1 if quick else None]:
+        torque, _, _ = controller_limit_torque_nm(ctrl, inverse, direction)
         _, r = resolve(case, base, fw, torque, model, f"controller limit {label}")
-        sweep.append(dict(r, label=label, u_peak_deg=float(np.degrees(np.abs(u).max()))))
+        sweep.append(dict(r, label=label))
     target = "" if quick else "; target < 10 min"
 
     def resolve_note(r):
