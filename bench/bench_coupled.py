@@ -56,9 +56,8 @@ def _controller_and_inverse(case, base):
     return make_controller(cfg, np.zeros((cfg.n_outputs, cfg.window.n_controls)), inverse), inverse
 
 
-def identification_torque_nm(case, base, input_index=0, amplitude_deg=0.2):
+def identification_torque_nm(ctrl, inverse, input_index=0, amplitude_deg=0.2):
     """Torques of one identification case: u_j = amplitude (controller defaults), via the torsion inverse."""
-    ctrl, inverse = _controller_and_inverse(case, base)
     u = np.zeros(ctrl.n_u)
     u[input_index] = np.radians(amplitude_deg)
     return inverse.torque_nm(u)
@@ -114,8 +113,8 @@ def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0
     case = load_case(_ROOT / "src" / "bvi_rotor_sim" / "config" / f"{name}.yaml")
     base, fw, st, sol, re = solve_pair(case, model, torque_nm)
     del sol
-    _, ident = resolve(case, base, fw, identification_torque_nm(case, base), model, "identification case")
     ctrl, inverse = _controller_and_inverse(case, base)
+    _, ident = resolve(case, base, fw, identification_torque_nm(ctrl, inverse), model, "identification case")
     sweep = []
     for label, direction in controller_limit_directions(ctrl.n_u)[:1 if quick else None]:
         torque, _, _ = controller_limit_torque_nm(ctrl, inverse, direction)
