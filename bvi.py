@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """BVI rotor noise, closed-loop active-twist control: the entry script.
 
-Every command first bootstraps what it needs (.venv, pinned packages, the bvi_msgs build),
+Every command first bootstraps what it needs (.venv, pinned packages, the colcon build of src/),
 then re-runs itself inside that environment. `python3 bvi.py --help` lists the commands.
 """
 import os

@@ -24,7 +24,7 @@ if str(ROOT) not in sys.path:
 
 
 def _surface_msg(n_psi, n_c, n_s):
-    from bvi_cli.convert import fill, message_class
+    from bvi_ros.wire import fill, message_class
     n_p = n_c * n_s
     rng = np.random.default_rng(0)
     return fill(message_class("bvi_msgs/msg/SurfacePressure")(), n_azimuth=n_psi, n_chordwise=n_c, n_spanwise=n_s,
@@ -33,7 +33,7 @@ def _surface_msg(n_psi, n_c, n_s):
 
 
 def _command_msg(n_psi):
-    from bvi_cli.convert import fill, message_class
+    from bvi_ros.wire import fill, message_class
     return fill(message_class("bvi_msgs/msg/AtrCommand")(), control_step=1, azimuth_rad=np.zeros(n_psi),
                 actuator_radius_m=[1.5, 1.8], torque_nm=np.zeros((2, n_psi)), u_rad=np.zeros(8))
 
@@ -51,7 +51,7 @@ def _child(role, key, n, period_s):
     import rclpy
     from rclpy.serialization import serialize_message
 
-    from bvi_cli.convert import topic_qos
+    from bvi_ros.wire import topic_qos
     topic, make = MESSAGES[key]
     rclpy.init()
     node = rclpy.create_node(f"bench_{role}")

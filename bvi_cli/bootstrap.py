@@ -1,4 +1,4 @@
-"""Bootstrap: .venv from the lock, ROS wheel fix-ups, colcon build of bvi_msgs.
+"""Bootstrap: .venv from the lock, ROS wheel fix-ups, colcon build of every package under src/.
 
 Standard library only: this runs under the system python3 before the environment exists.
 Each step writes its stamp only after it has succeeded, so a half-finished setup is redone.
@@ -17,10 +17,10 @@ VENV_PYTHON = VENV / "bin" / "python"
 LOCK = ROOT / "requirements.lock"
 REQUIREMENTS_IN = ROOT / "requirements.in"
 WS = ROOT / "ros2_ws"
-MSGS = ROOT / "src" / "bvi_msgs"
+SRC = ROOT / "src"
+MSGS = SRC / "bvi_msgs"
 PACKAGES_STAMP = VENV / ".bvi-packages.sha256"
 BUILD_STAMP = WS / ".bootstrap-build.sha256"
-SOURCE_PACKAGES = ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller")
 WHEEL_BUILD_PREFIX = "/opt/python/cp311-cp311"
 _PIN = re.compile(r"^([A-Za-z0-9][A-Za-z0-9._-]*)==([A-Za-z0-9.+!_-]+)$")
 
@@ -86,8 +86,27 @@ def _digest(paths) -> str:
     return sha.hexdigest()
 
 
-def _interface_files():
-    return sorted(p for p in MSGS.rglob("*") if p.is_file())
+def ros_packages() -> list:
+    """Names of the colcon packages: every folder of src/ with a package.xml."""
+    return sorted(p.parent.name for p in SRC.glob("*/package.xml"))
+
+
+def python_packages() -> list:
+    """The ament_python packages (those with a setup.py): the nodes, the cores and bvi_ros."""
+    return [name for name in ros_packages() if (SRC / name / "setup.py").is_file()]
+
+
+def _build_inputs():
+    """What a colcon build depends on: the interfaces, and each Python package's manifest and the
+    names of its installed data files. The Python sources themselves are symlinked (--symlink-install),
+    so editing them needs no rebuild."""
+    files = [p for p in MSGS.rglob("*") if p.is_file()]
+    for name in python_packages():
+        pkg = SRC / name
+        files += [pkg / f for f in ("package.xml", "setup.py", "setup.cfg") if (pkg / f).is_file()]
+        files += [p for p in pkg.glob("resource/*") if p.is_file()]
+    names = "\n".join(sorted(p.relative_to(SRC).as_posix() for p in SRC.glob("*/config/*")))
+    return sorted(files), names
 
 
 def _check_python() -> None:
@@ -155,32 +174,40 @@ def _ensure_build(build_digest: str, force: bool) -> bool:
     BUILD_STAMP.unlink(missing_ok=True)
     shutil.rmtree(WS / "build" / "bvi_msgs", ignore_errors=True)
     command = [str(VENV / "bin" / "colcon"), "--log-base", str(WS / "log"), "build",
-               "--base-paths", str(MSGS), "--build-base", str(WS / "build"),
-               "--install-base", str(WS / "install"),
+               "--base-paths", str(SRC), "--build-base", str(WS / "build"),
+               "--install-base", str(WS / "install"), "--symlink-install",
                "--cmake-args", f"-DPython3_EXECUTABLE={VENV_PYTHON}", "-DBUILD_TESTING=OFF"]
-    _run("build bvi_msgs", command, env=build_env(), cwd=str(ROOT))
-    check = [str(VENV_PYTHON), "-c", "from bvi_msgs.msg import BladeState; print('ok')"]
-    _run("check bvi_msgs import", check, env=runtime_env())
+    _run("build " + " ".join(ros_packages()), command, env=build_env(), cwd=str(ROOT))
+    imports = "; ".join(f"import {name}" for name in python_packages())
+    check = [str(VENV_PYTHON), "-c", f"from bvi_msgs.msg import BladeState; {imports}; print('ok')"]
+    _run("check the installed packages import", check, env=runtime_env())
     BUILD_STAMP.write_text(build_digest + "\n")
     return True
 
 
+def console_script(package: str, name: str) -> Path:
+    """A node's console_script as colcon installs it (what `ros2 run package name` would start)."""
+    return WS / "install" / package / "lib" / package / name
+
+
 def runtime_env(base=None) -> dict:
-    """What `source ros2_ws/install/setup.bash` + the venv give, plus the source packages."""
+    """What the venv + `source ros2_ws/install/setup.bash` give (every package from the colcon install),
+    plus the repository root for the system layer (bvi_cli) and the tests."""
     env = dict(os.environ if base is None else base)
     install = WS / "install"
     py = f"python{sys.version_info[0]}.{sys.version_info[1]}"
     msgs_prefix = install / "bvi_msgs"
     paths = [str(msgs_prefix / "lib" / py / "site-packages")]
-    paths += [str(ROOT / "src" / name) for name in SOURCE_PACKAGES]
+    for name in python_packages():  # a --symlink-install package imports from its build folder
+        paths += [str(WS / "build" / name), str(install / name / "lib" / py / "site-packages")]
     paths.append(str(ROOT))
     old = env.get("PYTHONPATH")
     env["PYTHONPATH"] = os.pathsep.join(paths + ([old] if old else []))
     ld_old = env.get("LD_LIBRARY_PATH")
     env["LD_LIBRARY_PATH"] = os.pathsep.join([str(msgs_prefix / "lib")] + ([ld_old] if ld_old else []))
     ament_old = env.get("AMENT_PREFIX_PATH")
-    env["AMENT_PREFIX_PATH"] = os.pathsep.join([str(msgs_prefix), str(VENV)]
-                                               + ([ament_old] if ament_old else []))
+    prefixes = [str(install / name) for name in ros_packages()]
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(prefixes + [str(VENV)] + ([ament_old] if ament_old else []))
     env["PATH"] = f"{VENV / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["VIRTUAL_ENV"] = str(VENV)
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
@@ -201,5 +228,6 @@ def ensure_environment(force_build: bool = False) -> dict:
     lock_digest = _digest([LOCK])
     _ensure_venv()
     _ensure_packages(lock_digest)
-    _ensure_build(_digest([LOCK] + _interface_files()), force_build)
+    files, data_names = _build_inputs()
+    _ensure_build(hashlib.sha256((_digest([LOCK] + files) + data_names).encode()).hexdigest(), force_build)
     return runtime_env()

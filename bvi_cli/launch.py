@@ -69,7 +69,7 @@ class Monitor:
 
     def __init__(self):
         import rclpy
-        from .convert import message_class, topic_qos
+        from bvi_ros.wire import message_class, topic_qos
         self.node = rclpy.create_node("bvi_launch_monitor")
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         sub = lambda t, n, cb: self.node.create_subscription(T(n), t, cb, topic_qos(t))
@@ -94,7 +94,7 @@ def launch(args, case_file: Path, quick: bool) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    from .processes import stop_event
+    from bvi_ros.runtime import stop_event
     from .recorder import default_bag_dir
     nodes = [n.strip() for n in args.nodes.split(",") if n.strip()]
     unknown = [n for n in nodes if n not in NODES]
@@ -180,7 +180,7 @@ def launch(args, case_file: Path, quick: bool) -> int:
             children["view"] = Child("view", view, env, on_line)
         for name, child in children.items():
             print(f"started {name} (pid {child.pid})", flush=True)
-        from .processes import ros_init
+        from bvi_ros.runtime import ros_init
         ros_init([sys.argv[0]])
         stop = stop_event()
         monitor = Monitor()

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import yaml
 
-from .convert import CLOCK_TOPIC, TOPICS
+from bvi_ros.wire import CLOCK_TOPIC, TOPICS
 
 CHUNK_BYTES = 1024 * 1024
 FLUSH_PERIOD_S = 1.0
@@ -277,7 +277,7 @@ def decode(type_name: str, data: bytes):
     """CDR bytes -> the generated message object (rclpy's deserializer accepts Fast CDR 2 padding)."""
     from rclpy.serialization import deserialize_message
 
-    from .convert import message_class
+    from bvi_ros.wire import message_class
     return deserialize_message(bytes(data), message_class(type_name))
 
 
@@ -346,7 +346,7 @@ def default_bag_dir(case_name: str) -> Path:
 
 
 def main(argv=None) -> int:
-    from .processes import ros_init, shutdown, stop_event
+    from bvi_ros.runtime import ros_init, shutdown, stop_event
     argv = ros_init(argv)
     parser = argparse.ArgumentParser(prog="bvi_cli.recorder")
     parser.add_argument("--out", help="bag directory (default bags/<timestamp>_<case>/)")
@@ -373,7 +373,7 @@ def main(argv=None) -> int:
     stop = stop_event()
     recorder = Recorder(writer, extra=[t for t in args.topics.split(",") if t])
     print(f"recorder: writing {bag_dir}", flush=True)
-    from .processes import spin_until
+    from bvi_ros.runtime import spin_until
     try:
         spin_until(recorder.node, stop)
     finally:
@@ -389,7 +389,7 @@ class Recorder:
 
     def __init__(self, writer: BagWriter, extra=()):
         import rclpy
-        from .convert import message_class, qos
+        from bvi_ros.wire import message_class, qos
         self.writer = writer
         self.node = rclpy.create_node("bvi_recorder")
         self._subs = {}

@@ -21,7 +21,7 @@ R_OVER_R = 0.87  # the paper's station for Cn*M^2 (Figs 3-5, 9)
 
 def load_run(bag) -> dict:
     """The messages a replay needs, as numpy dicts, in bag order."""
-    from .convert import arrays
+    from bvi_ros.wire import arrays
     run = {"info": None, "blade_state": [], "noise_map": [], "status": [], "harmonics": [], "command": []}
     wanted = {"/rotor/info": "info", "/rotor/blade_state": "blade_state", "/acoustics/noise_map": "noise_map",
               "/atr/status": "status", "/acoustics/bpf_harmonics": "harmonics", "/atr/torque_command": "command"}
@@ -193,8 +193,8 @@ def republish(bag, rate: float) -> int:
     """Play the bag back: raw CDR bytes onto each topic with the contract QoS, at `rate` x recorded pace."""
     import rclpy
 
-    from .convert import CLOCK_TOPIC, TOPICS, message_class, qos
-    from .processes import ros_init, shutdown, stop_event
+    from bvi_ros.wire import CLOCK_TOPIC, TOPICS, message_class, qos
+    from bvi_ros.runtime import ros_init, shutdown, stop_event
     ros_init([sys.argv[0]])
     stop = stop_event()
     node = rclpy.create_node("bvi_replay")

@@ -73,8 +73,8 @@ class Watcher:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
 
-        from .convert import message_class, topic_qos
-        from .processes import ros_init
+        from bvi_ros.wire import message_class, topic_qos
+        from bvi_ros.runtime import ros_init
         if not rclpy.ok():
             ros_init([sys.argv[0]])
         self.node = rclpy.create_node(f"bvi_study_watcher_{os.getpid()}")

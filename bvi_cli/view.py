@@ -90,7 +90,7 @@ class RunLogger:
         rr.set_time("revolution", sequence=self.revolution)
 
     def on_message(self, topic, msg):
-        from .convert import arrays
+        from bvi_ros.wire import arrays
         d = arrays(msg)
         handler = getattr(self, "_" + topic.strip("/").replace("/", "_"), None)
         if handler is not None:
@@ -238,8 +238,8 @@ def live(save_path=None) -> int:
     import rclpy
     import rerun as rr
 
-    from .convert import TOPICS, message_class, topic_qos
-    from .processes import ros_init, shutdown, spin_until, stop_event
+    from bvi_ros.wire import TOPICS, message_class, topic_qos
+    from bvi_ros.runtime import ros_init, shutdown, spin_until, stop_event
     ros_init([sys.argv[0]])
     stop = stop_event()
     rr.init("bvi_rotor_noise_live", spawn=False)

@@ -9,8 +9,8 @@ import time
 import rclpy
 
 from bvi_acoustics.synthetic import synthetic_source
-from bvi_cli.convert import fill, message_class, topic_qos
-from bvi_cli.processes import ros_init, shutdown, spin_until, stop_event
+from bvi_ros.wire import fill, message_class, topic_qos
+from bvi_ros.runtime import ros_init, shutdown, spin_until, stop_event
 
 
 def main():

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import rclpy
 
-from bvi_cli.convert import TOPICS, fill, message_class, qos, stamp
+from bvi_ros.wire import TOPICS, fill, message_class, qos, stamp
 
 
 def main():

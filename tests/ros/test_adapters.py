@@ -2,8 +2,10 @@
 
 Rotor node (coarse case, uniform inflow) -> /rotor/blade_state vs solve_rotor; surface stand-in
 (bvi_acoustics.synthetic blade) -> acoustics node -> /acoustics/bpf_harmonics, mic_signals and
-noise_map vs f1a.compute_pressure + spectra on the same surface. Tolerance 1e-9 relative (the same
-code on the same inputs; only thread scheduling of numba reductions can differ).
+noise_map vs f1a.compute_pressure + spectra on the same surface. The same code on the same inputs,
+but numba compiles it afresh in each process and its fastmath reductions may sum in another order:
+pressures (Pa) agree to 1e-9 of the signal's peak, levels (dB, a logarithm that passes through 0)
+to 1e-6 dB absolute. A relative tolerance on dB would fail near 0 dB for round-off alone.
 """
 import sys
 import time
@@ -16,6 +18,8 @@ from tests.ros.helpers import ROOT, start, stop, wait_for_line
 
 pytestmark = [requires_ros, pytest.mark.ros]
 COARSE = ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml"
+DB_ATOL = 1e-6   # dB, absolute: levels are logarithms and pass through 0 dB
+PA_RTOL = 1e-9   # of the signal's peak: reductions summed in another order differ by round-off of the peak
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +51,7 @@ def bag(tmp_path_factory, request):
 
 
 def _messages(bag, topic):
-    from bvi_cli.convert import arrays
+    from bvi_ros.wire import arrays
     from bvi_cli.recorder import read_bag
     return [arrays(m) for t, _, m in read_bag(bag, {topic})]
 
@@ -88,12 +92,13 @@ def test_acoustics_outputs_equal_the_core(bag):
     h = [m for m in _messages(bag, "/acoustics/bpf_harmonics") if m["revolution"] == surf["revolution"]][0]
     assert h["names"] == mics.names and h["names"][0] == "controller_mic"
     np.testing.assert_array_equal(h["harmonics"], harmonics)
-    np.testing.assert_allclose(h["spl_db"], spl, rtol=1e-9)
-    np.testing.assert_allclose(h["bvispl_db"], spectra.bvispl_db(spl, harmonics), rtol=1e-9)
-    np.testing.assert_allclose(h["oaspl_db"], spectra.oaspl_db(spl, harmonics), rtol=1e-9)
+    np.testing.assert_allclose(h["spl_db"], spl, rtol=0, atol=DB_ATOL)
+    np.testing.assert_allclose(h["bvispl_db"], spectra.bvispl_db(spl, harmonics), rtol=0, atol=DB_ATOL)
+    np.testing.assert_allclose(h["oaspl_db"], spectra.oaspl_db(spl, harmonics), rtol=0, atol=DB_ATOL)
     s = [m for m in _messages(bag, "/acoustics/mic_signals") if m["revolution"] == surf["revolution"]][0]
-    np.testing.assert_allclose(s["loading_pa"], sig.loading_pa, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(s["thickness_pa"], sig.thickness_pa, rtol=1e-9, atol=1e-12)
+    for name in ("loading_pa", "thickness_pa"):
+        ref = getattr(sig, name)
+        np.testing.assert_allclose(s[name], ref, rtol=0, atol=PA_RTOL * np.abs(ref).max(), err_msg=name)
     np.testing.assert_allclose(s["position_m"], mics.position_m)
     nm = _messages(bag, "/acoustics/noise_map")[0]
     plane = observers.load_plane(freestream_velocity_m_s=info["freestream_velocity_m_s"])
@@ -101,7 +106,7 @@ def test_acoustics_outputs_equal_the_core(bag):
     np.testing.assert_allclose(nm["x_m"], plane.x_m)
     psig = f1a.compute_pressure(src, plane.points_m())
     ph, pspl = spectra.bpf_harmonics(psig, src.n_blades)
-    np.testing.assert_allclose(nm["oaspl_db"], spectra.oaspl_db(pspl, ph).reshape(4, 5), rtol=1e-9)
+    np.testing.assert_allclose(nm["oaspl_db"], spectra.oaspl_db(pspl, ph).reshape(4, 5), rtol=0, atol=DB_ATOL)
 
 
 def test_rotor_node_idles_after_publishing_a_solution_enough_times(tmp_path):

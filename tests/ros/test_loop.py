@@ -127,7 +127,7 @@ def test_controller_node_commands_equal_the_core(loop):
     from bvi_atr_controller.database import Database
     from bvi_atr_controller.driver import build_plant
     from bvi_atr_controller.identification import identify
-    from bvi_cli.convert import arrays
+    from bvi_ros.wire import arrays
     from bvi_cli.recorder import read_bag
     cfg = load_config(None, {"plant.model": "torsion_only"})
     _, key, inverse = build_plant("synthetic", cfg)

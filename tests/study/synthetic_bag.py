@@ -10,7 +10,7 @@ import numpy as np
 def write_stage_bag(bag_dir, n_steps: int = 2, reduction: float = 0.5, model: str = "torsion_only"):
     from rclpy.serialization import serialize_message
 
-    from bvi_cli.convert import TOPICS, fill, message_class, qos, stamp
+    from bvi_ros.wire import TOPICS, fill, message_class, qos, stamp
     from bvi_cli.recorder import BagWriter, qos_dict
     writer = BagWriter(bag_dir)
     for topic, (type_name, kind) in TOPICS.items():

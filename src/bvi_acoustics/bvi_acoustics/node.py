@@ -12,8 +12,8 @@ import numpy as np
 
 from bvi_acoustics import f1a, observers, spectra
 from bvi_acoustics.source import AcousticSource
-from bvi_cli.convert import fill, message_class, stamp, topic_qos
-from bvi_cli.processes import declare, interruptible, node_main
+from bvi_ros.wire import fill, message_class, stamp, topic_qos
+from bvi_ros.runtime import declare, interruptible, node_main
 
 PARAMETERS = [
     ("observers_file", "", "observer YAML (microphones, planes); empty = the package's config/observers.yaml", None),
@@ -44,7 +44,7 @@ class AcousticsNode:
             self.mics = observers.load_microphones(self.p["observers_file"] or None)
             observers.load_plane(self.p["plane"] or None, self.p["observers_file"] or None)
         except observers.ObserverError as exc:
-            from bvi_cli.processes import ParameterError
+            from bvi_ros.runtime import ParameterError
             raise ParameterError(f"parameter 'observers_file'/'plane': {exc}") from None
         self.info = None
         self.plane = None

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
+from bvi_ros.wire import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
 
 from .database import Database, DatabaseError, Progress, case_key
 
@@ -187,7 +187,7 @@ class Farm:
 
 def main(argv=None) -> int:
     """Generate (or load) a database: through the workers, or --serial in this process."""
-    from bvi_cli.processes import ros_init, shutdown, stop_event
+    from bvi_ros.runtime import ros_init, shutdown, stop_event
 
     from .config import load_config
     from .driver import build_plant

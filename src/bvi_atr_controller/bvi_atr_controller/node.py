@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bvi_cli.convert import fill, message_class, stamp, stamp_s, topic_qos
-from bvi_cli.processes import ROOT, ParameterError, declare, interruptible, node_main, parse_overrides
+from bvi_ros.wire import fill, message_class, stamp, stamp_s, topic_qos
+from bvi_ros.runtime import ParameterError, declare, interruptible, node_main, parse_overrides
 
 PARAMETERS = [
     ("config_file", "", "controller YAML; empty = the package's config/controller.yaml", None),
@@ -23,7 +23,10 @@ PARAMETERS = [
     ("plant", "rotor", "plant of the identification database and the inverse", ("rotor", "synthetic")),
     ("settling_revolutions", 1, "revolutions to wait under a new command before measuring z", (0, 1000)),
     ("max_steps", 0, "control step limit (0 = the controller config's max_steps)", (0, 10000)),
-    ("database", "", "database path stem; empty = cache/identification/<key of every input>", None),
+    ("database", "", "database path stem; empty = <cache_dir>/identification/<key of every input>", None),
+    # Choice: relative to the working directory, as ROS resolves relative paths; the launcher runs every
+    # node in the repository root, so its databases sit beside the baselines in cache/.
+    ("cache_dir", "cache", "folder of the identification databases (relative: to the working directory)", None),
     ("use_cached_database", True, "reuse a database whose plant key, model and design match", None),
     ("min_workers", 1, "EvaluateControl workers to wait for before farming the database", (1, 1000)),
     ("wait_workers_s", 300.0, "how long to wait for them (s)", (0.0, 86400.0)),
@@ -32,11 +35,11 @@ PARAMETERS = [
 ]
 
 
-def database_stem(plant_key: str, model: str, design: dict) -> Path:
+def database_stem(cache_dir, plant_key: str, model: str, design: dict) -> Path:
     """Cache path keyed by every input of the database: the plant key (whole case, model, window,
     microphone, inverse and FW-H options, and the cores' code: see farm_client.wire_key), the design."""
     blob = json.dumps({"plant": plant_key, "model": model, "design": design}, sort_keys=True)
-    return ROOT / "cache" / "identification" / hashlib.sha256(blob.encode()).hexdigest()[:20]
+    return Path(cache_dir) / "identification" / hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
 class ControllerNode:
@@ -104,8 +107,8 @@ class ControllerNode:
         key = wire_key(key)
         self._log(f"plant {key}: ready in {time.perf_counter() - t0:.1f} s")
         cases = self.cfg.design.cases()
-        stem = Path(self.p["database"]) if self.p["database"] else database_stem(key, self.cfg.model,
-                                                                                 self.cfg.design.to_dict())
+        stem = Path(self.p["database"]) if self.p["database"] else database_stem(
+            self.p["cache_dir"], key, self.cfg.model, self.cfg.design.to_dict())
         db, existing = None, None
         if self.p["use_cached_database"] and stem.with_suffix(".json").exists():
             try:

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from bvi_cli.convert import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
-from bvi_cli.processes import ParameterError, declare, interruptible, node_main, parse_overrides
+from bvi_ros.wire import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
+from bvi_ros.runtime import ParameterError, declare, interruptible, node_main, parse_overrides
 
 PARAMETERS = [
     ("worker_name", "", "service suffix; empty = <host>_<pid>", None),
@@ -85,7 +85,7 @@ class WorkerNode:
         self.node.destroy_node()
 
     def run(self, stop):
-        from bvi_cli.processes import spin_until
+        from bvi_ros.runtime import spin_until
         spin_until(self.node, stop)
 
 

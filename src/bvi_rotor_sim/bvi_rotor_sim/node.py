@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from bvi_cli.convert import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
-from bvi_cli.processes import ParameterError, declare, interruptible, node_main
+from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
+from bvi_ros.runtime import ParameterError, declare, interruptible, node_main
 
 PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = src/bvi_rotor_sim/config/hart2_default.yaml", None),
