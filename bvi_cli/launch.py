@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bvi_rotor_sim.inflow import INFLOW_MODELS
+
 from .processes import ROOT, Child, isolated_env, node_command
 
 NODES = ("rotor", "acoustics", "controller", "recorder", "workers")
@@ -52,9 +54,12 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--noise-map-every", type=int, default=0, help="noise map every k revolutions (0 = default)")
     ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
     ap.add_argument("--controller-config", default="", help="controller YAML (default: the package's)")
+    ap.add_argument("--observers", default="",
+                    help="observer YAML (microphones, planes) for the acoustics and the controller's plant alike; "
+                         "its first microphone is the controller's (default: bvi_acoustics/config/observers.yaml)")
     ap.add_argument("--no-cache", action="store_true",
                     help="regenerate the identification database and the baseline solution (cache/baselines/)")
-    ap.add_argument("--inflow", choices=("free_wake", "uniform", "drees"), default="free_wake",
+    ap.add_argument("--inflow", choices=INFLOW_MODELS, default="free_wake",
                     help="rotor wake model (only free_wake gives the surface pressure the acoustics needs)")
     ap.add_argument("--plant", choices=("rotor", "synthetic"), default="rotor",
                     help="identification plant of the controller and the workers (synthetic: no physics)")
@@ -123,6 +128,13 @@ def launch(args, case_file: Path, quick: bool) -> int:
     timeout_s = args.timeout_s or (3600.0 if quick else 6 * 3600.0)
     overrides = dict(QUICK_CONTROLLER_OVERRIDES) if quick else {}
     overrides["plant.model"] = args.model
+    observers = ""
+    if args.observers:
+        observers = str(Path(args.observers).resolve())
+        if not Path(observers).is_file():
+            print(f"--observers {args.observers}: no such file", file=sys.stderr)
+            return 2
+        overrides["plant.observers_file"] = observers  # the database hears what the acoustics node hears
     ov_text = json.dumps(overrides)
     print(f"bvi {('demo --quick' if quick else 'run')}: case {case.name} ({case_file}), model {args.model}, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}), "
@@ -162,6 +174,8 @@ def launch(args, case_file: Path, quick: bool) -> int:
                 acoustic.update(map_n_x=9, map_n_y=7)
             if args.noise_map_every:
                 acoustic["noise_map_every"] = args.noise_map_every
+            if observers:
+                acoustic["observers_file"] = observers
             children["acoustics"] = Child("acoustics", node_command("bvi_acoustics.node", [PARAMS["acoustics"]],
                                                                     acoustic), env, on_line)
         if "controller" in nodes:

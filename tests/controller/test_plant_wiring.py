@@ -6,7 +6,7 @@ import numpy as np
 
 from bvi_atr_controller.harmonics import WindowSpec, fit_window_harmonics
 from bvi_atr_controller.inverse import forward_response
-from bvi_atr_controller.plant import RotorPlant, evaluate_control
+from bvi_atr_controller.plant import RotorPlant
 from bvi_atr_controller.synthetic import synthetic_torsion_operator
 
 
@@ -54,8 +54,7 @@ def test_plant_key_covers_case_and_options():
     p1, _ = make_plant()
     p2, _ = make_plant(FakeCase(omega_rad_s=110.0))
     assert p1.key != p2.key and p1.key == make_plant()[0].key
-    z = evaluate_control(FakeCase(), "torsion_only", np.zeros(8), baseline=p1)
-    assert z.shape == (12,)
+    assert p1(np.zeros(8)).shape == (12,)
 
 
 def test_acoustic_outputs_pick_bpf_6_to_17_at_the_mic():
@@ -76,11 +75,14 @@ def test_acoustic_outputs_pick_bpf_6_to_17_at_the_mic():
     assert z.shape == (12,) and np.all(np.isfinite(z)) and oaspl > bvispl
 
 
-def test_acoustic_outputs_warn_about_harmonics_above_the_source_bandwidth():
-    """72 azimuth steps carry BPF content up to 72 / (2 x 4) = 9: z = BPF 6-17 warns and names 10-17."""
+def test_acoustic_outputs_warn_about_harmonics_above_the_source_bandwidth(monkeypatch):
+    """72 azimuth steps carry BPF content up to 72 / (2 x 4) = 9: z = BPF 6-17 warns and names 10-17
+    (once per process: the record of what was warned is emptied first)."""
     import pytest
 
+    from bvi_acoustics import evaluate
     from bvi_acoustics.synthetic import synthetic_source
+    monkeypatch.setattr(evaluate, "_WARNED", set())
 
     from bvi_atr_controller.plant import acoustic_outputs
     src = synthetic_source(n_azimuth=72, n_chordwise=8, n_spanwise=6)

@@ -79,6 +79,6 @@ def test_system_layer_starts_nodes_only_as_processes():
 def test_the_scan_sees_imports():
     """The checks above would pass on a scanner that finds nothing: it finds the known ones."""
     rotor_node = imports_of(SRC / "bvi_rotor_sim/bvi_rotor_sim/node.py", "bvi_rotor_sim")
-    assert "bvi_ros.wire" in rotor_node and "bvi_rotor_sim.solver" in rotor_node
+    assert "bvi_ros.wire" in rotor_node and "bvi_rotor_sim.response" in rotor_node
     plant = imports_of(SRC / "bvi_atr_controller/bvi_atr_controller/plant.py", "bvi_atr_controller")
-    assert "bvi_rotor_sim.solver" in plant  # a function-level import
+    assert "bvi_rotor_sim.response" in plant  # a function-level import

@@ -2,7 +2,8 @@
 /acoustics/bpf_harmonics every revolution, /acoustics/noise_map every k revolutions.
 
     python -m bvi_acoustics.node --ros-args --params-file src/bvi_acoustics/config/acoustics.params.yaml
-A thin adapter over bvi_acoustics.{source, f1a, spectra, observers}.
+A thin adapter over bvi_acoustics.evaluate (microphone_levels, plane_levels), the pipeline the
+controller's identification plant uses too.
 """
 import hashlib
 import sys
@@ -10,7 +11,8 @@ import time
 
 import numpy as np
 
-from bvi_acoustics import f1a, observers, spectra
+from bvi_acoustics import f1a, observers
+from bvi_acoustics.evaluate import microphone_levels, plane_levels
 from bvi_acoustics.source import AcousticSource
 from bvi_ros.wire import fill, message_class, stamp, topic_qos
 from bvi_ros.runtime import declare, interruptible, node_main
@@ -91,34 +93,28 @@ class AcousticsNode:
         """Source kinematics once per surface revolution, shared by the microphones and the plane."""
         return f1a.source_kinematics(source, self.p["upsample"] or None)
 
-    def _radiate(self, source, points_m, kinematics):
-        kw = {"kinematics": kinematics}
-        if self.p["upsample"]:
-            kw["upsample"] = self.p["upsample"]
-        if self.p["n_samples"]:
-            kw["n_samples"] = self.p["n_samples"]
-        signals = f1a.compute_pressure(source, points_m, **kw)
-        harmonics, spl = spectra.bpf_harmonics(signals, source.n_blades)
-        return signals, harmonics, spl
+    def _options(self, kinematics) -> dict:
+        return dict(kinematics=kinematics, upsample=self.p["upsample"] or None, n_samples=self.p["n_samples"] or None)
 
     def process(self, msg):
         t0 = time.perf_counter()
         digest = _digest(msg)
         if self._last is not None and self._last[0] == digest:
-            source, kinematics, signals, harmonics, spl, bvi, oa = self._last[1]
+            source, kinematics, mic = self._last[1]
         else:
             source = self._source(msg)
             kinematics = self._kinematics(source)
-            signals, harmonics, spl = self._radiate(source, self.mics.position_m, kinematics)
-            bvi, oa = spectra.bvispl_db(spl, harmonics), spectra.oaspl_db(spl, harmonics)
-            self._last = (digest, (source, kinematics, signals, harmonics, spl, bvi, oa))
+            # z is the controller's: it reads the spectrum and picks its own harmonics (outputs.bpf_harmonics)
+            mic = microphone_levels(source, self.mics, z_harmonics=None, **self._options(kinematics))
+            self._last = (digest, (source, kinematics, mic))
+        signals, bvi, oa = mic.signals, mic.bvispl_db, mic.oaspl_db
         t_sim = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         common = dict(revolution=msg.revolution, control_step=msg.control_step, names=self.mics.names)
         self.pub_signals.publish(stamp(fill(T("MicrophoneSignals")(), signals, position_m=self.mics.position_m,
                                             n_samples=signals.t_s.size, **common), t_sim))
-        self.pub_harm.publish(stamp(fill(T("BpfHarmonics")(), harmonics=harmonics, spl_db=spl, bvispl_db=bvi,
-                                         oaspl_db=oa, bpf_hz=source.bpf_hz,
+        self.pub_harm.publish(stamp(fill(T("BpfHarmonics")(), harmonics=mic.harmonics, spl_db=mic.spl_db,
+                                         bvispl_db=bvi, oaspl_db=oa, bpf_hz=source.bpf_hz,
                                          max_resolved_harmonic=signals.max_resolved_harmonic, **common), t_sim))
         mic_s = time.perf_counter() - t0
         new_step = msg.control_step != self._last_map_step
@@ -131,14 +127,9 @@ class AcousticsNode:
             f"{time.perf_counter() - t0:.2f} s")
 
     def _publish_map(self, msg, source, kinematics, t_sim):
-        _, harmonics, spl = self._radiate(source, self.plane.points_m(), kinematics)
-        shape = self.plane.shape
-        bvi = spectra.bvispl_db(spl, harmonics).reshape(shape)
-        oa = spectra.oaspl_db(spl, harmonics).reshape(shape)
-        self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), revolution=msg.revolution,
-                                        control_step=msg.control_step, plane_z_m=self.plane.plane_z_m,
-                                        x_m=self.plane.x_m, y_m=self.plane.y_m, bvispl_db=bvi, oaspl_db=oa),
-                                   t_sim))
+        nmap, _ = plane_levels(source, self.plane, **self._options(kinematics))
+        self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), nmap, revolution=msg.revolution,
+                                        control_step=msg.control_step), t_sim))
         self._last_map_step, self._last_map_rev = msg.control_step, msg.revolution
 
     def run(self, stop):

@@ -5,7 +5,7 @@ import numpy as np
 
 P_REF_PA = 20e-6
 BVISPL_HARMONICS = (6, 40)  # paper Sec. 4.2: "between the 6th and the 40th blade passage frequency"
-CONTROLLER_HARMONICS = tuple(range(6, 18))  # paper Sec. 3.1: BPF harmonics 6-17 at the controller mic
+CONTROLLER_HARMONICS = (6, 17)  # first, last: paper Sec. 3.1, BPF harmonics 6-17 at the controller mic
 _TINY_PA2 = 1e-30  # floor on mean-square pressure so silent observers give finite (very low) dB
 
 
@@ -70,13 +70,15 @@ def oaspl_db(spl_db, harmonics):
     return band_db(spl_db, harmonics, 1, int(np.max(harmonics)), warn=False)
 
 
-def controller_outputs(spl_db_row, harmonics):
-    """Controller output vector z (12,): SPL of BPF harmonics 6-17 at one microphone (dB)."""
+def controller_outputs(spl_db_row, harmonics, z_harmonics=CONTROLLER_HARMONICS):
+    """The controller's output vector z: SPL (dB) of the BPF harmonics z_harmonics = (first, last) at one
+    microphone (default 6-17: 12 values). The one definition of z, for the live loop and the database."""
     spl = np.asarray(spl_db_row, dtype=float).ravel()
     h = list(np.asarray(harmonics).ravel())
     if spl.size != len(h):
         raise ValueError(f"controller_outputs: {spl.size} SPL values for {len(h)} harmonics")
-    missing = [k for k in CONTROLLER_HARMONICS if k not in h]
+    want = range(int(z_harmonics[0]), int(z_harmonics[1]) + 1)
+    missing = [k for k in want if k not in h]
     if missing:
         raise ValueError(f"controller_outputs: BPF harmonics {missing} missing (have {h[0]}..{h[-1]})")
-    return np.array([spl[h.index(k)] for k in CONTROLLER_HARMONICS])
+    return np.array([spl[h.index(k)] for k in want])

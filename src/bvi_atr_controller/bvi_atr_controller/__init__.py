@@ -6,7 +6,7 @@ safety         z validation, twist/torque limits, step halving parameters
 database       DatabaseDesign, case keys, Database (npz + json), run_database (serial)
 identification pairwise least-squares polynomials -> PolynomialGradient.gradient(u) = T
 inverse        TorsionInverse: harmonic balance of Eq. (2) -> torque_nm (2, N_psi)
-plant          RotorPlant / evaluate_control: u -> rotor sim -> FW-H -> z
+plant          RotorPlant: u -> rotor sim -> FW-H -> z
 config         config/controller.yaml -> ControllerConfig, make_controller
 driver         standalone closed loop (python3 -m bvi_atr_controller.driver)
 """

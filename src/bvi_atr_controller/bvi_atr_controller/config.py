@@ -32,6 +32,7 @@ class ControllerConfig:
     include_baseline_residual: bool
     model: str
     source: str
+    observers_file: str = ""  # the acoustics' observer YAML: its first microphone is the plant's (empty: default)
 
     @property
     def n_outputs(self) -> int:
@@ -98,7 +99,18 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
         np.asarray(g("weights.wu_per_rad2", kind=list, lo=0)), g("convergence.du_tol_rad", lo=1e-15),
         g("convergence.dj_tol_rel", lo=1e-15), g("convergence.max_steps", kind=int, lo=1, hi=10000), limits,
         g("identification.degree", kind=int, lo=1, hi=6), design, Path(g("identification.database", kind=str)),
-        bool(g("inverse.include_baseline_residual", kind=bool)), model, str(path))
+        bool(g("inverse.include_baseline_residual", kind=bool)), model, str(path),
+        _observers_file(d, path))
+
+
+def _observers_file(d, path) -> str:
+    """plant.observers_file: optional (empty = bvi_acoustics' config/observers.yaml); a file that exists."""
+    value = (d.get("plant") or {}).get("observers_file") or ""
+    if not isinstance(value, str):
+        raise ConfigError(f"{path}: plant.observers_file={value!r} is not a path")
+    if value and not Path(value).is_file():
+        raise ConfigError(f"{path}: plant.observers_file={value!r}: no such file")
+    return value
 
 
 def make_controller(cfg: ControllerConfig, gradient_model, inverse=None, u0=None):

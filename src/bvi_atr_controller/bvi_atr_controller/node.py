@@ -160,7 +160,7 @@ class ControllerNode:
                 self.first_revolution = msg.revolution
             if msg.revolution >= self.first_revolution + self.p["settling_revolutions"]:
                 spl = np.asarray(msg.spl_db).reshape(len(msg.names), len(msg.harmonics))
-                return controller_outputs(spl[0], np.asarray(msg.harmonics)), msg
+                return controller_outputs(spl[0], np.asarray(msg.harmonics), self.cfg.z_harmonics), msg
         return None, None
 
     def _control_step(self):

@@ -1,24 +1,19 @@
 """The controlled plant: u -> inverse torques -> rotor simulator -> FW-H at the controller microphone -> z.
 
-Composes bvi_rotor_sim.solver.solve_rotor, bvi_rotor_sim.torsion_only.torsion_operator, the torsion
-inverse and bvi_acoustics (compute_pressure, bpf spectrum) as documented in docs/INTERFACES.md.
-The baseline (u = 0, no torque) is solved once; its torsion operator defines the inverse for every u.
+Composes bvi_rotor_sim.response.RotorResponse (the rotor node's path from a command to a solution),
+bvi_rotor_sim.torsion_only.torsion_operator, the torsion inverse and bvi_acoustics.evaluate (the
+acoustics node's pipeline), as documented in docs/INTERFACES.md. The baseline (u = 0, no torque) is
+solved once; its torsion operator defines the inverse for every u.
 """
-import copy
 import dataclasses
 import hashlib
 import json
-import warnings
 from dataclasses import dataclass
-
 
 import numpy as np
 
 from .harmonics import WindowSpec, check_u
 from .inverse import TorsionInverse
-
-
-_WARNED = set()  # (n_azimuth, z harmonics) already warned about
 
 
 class PlantError(RuntimeError):
@@ -43,19 +38,7 @@ class Baseline:
     output: PlantOutput = None
 
 
-def _default_solver():
-    from bvi_rotor_sim.solver import solve_rotor
-    return solve_rotor
-
-
-def _default_inflow(case):
-    """The free-wake BEM (it also gives the surface pressure FW-H needs)."""
-    try:
-        from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
-    except ImportError as exc:
-        raise PlantError("bvi_rotor_sim.bem.free_wake.FreeWakeInflow is not available: no surface pressure "
-                         "for the acoustics") from exc
-    return FreeWakeInflow.from_case(case)
+_FREE_WAKE = "free_wake"  # the default inflow: the BEM with its free wake (it gives the surface pressure)
 
 
 def _default_operator():
@@ -64,30 +47,21 @@ def _default_operator():
 
 
 def acoustic_outputs(case, solution, mic_position_m, z_harmonics=(6, 17), upsample=None):
-    """(z_db, bvispl_db, oaspl_db) at one microphone from a RotorSolution's surface pressure (FW-H F1A)."""
-    from bvi_acoustics.f1a import compute_pressure
+    """(z_db, bvispl_db, oaspl_db) at one microphone from a RotorSolution's surface pressure, through the
+    acoustics node's pipeline (bvi_acoustics.evaluate.microphone_levels)."""
+    from bvi_acoustics.evaluate import microphone_levels
+    from bvi_acoustics.observers import Microphones
     from bvi_acoustics.source import AcousticSource
-    from bvi_acoustics.spectra import bpf_harmonics, bvispl_db, oaspl_db
     if getattr(solution, "surface", None) is None:
         raise PlantError("rotor solution has no surface pressure (no BEM ran): cannot compute the microphone SPL")
     src = AcousticSource.from_surface(solution.surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
                                       case.speed_of_sound_m_s, case.density_kg_m3)
-    sig = compute_pressure(src, np.asarray(mic_position_m, dtype=float).reshape(1, 3), upsample=upsample)
-    above = [k for k in range(z_harmonics[0], z_harmonics[1] + 1) if k > sig.source_bandwidth_harmonic]
-    if above and (src.n_azimuth, tuple(z_harmonics)) not in _WARNED:  # they carry solver noise, not BVI
-        _WARNED.add((src.n_azimuth, tuple(z_harmonics)))
-        warnings.warn(f"outputs.bpf_harmonics {list(z_harmonics)}: harmonics {above} lie above the source bandwidth "
-                      f"of this case, N_psi / (2 N_b) = {sig.source_bandwidth_harmonic:g} BPF harmonics "
-                      f"({src.n_azimuth} azimuth steps): give them zero weight (weights.wz_per_db2) or use a finer "
-                      f"case", RuntimeWarning, stacklevel=2)
-    harmonics, spl = bpf_harmonics(sig, case.n_blades)
-    h = list(np.asarray(harmonics))
-    want = list(range(z_harmonics[0], z_harmonics[1] + 1))
-    missing = [k for k in want if k not in h]
-    if missing:
-        raise PlantError(f"acoustics resolves BPF harmonics {h[0]}..{h[-1]}; z needs {missing}: raise the upsampling")
-    z = np.array([spl[0, h.index(k)] for k in want])
-    return z, float(bvispl_db(spl, harmonics)[0]), float(oaspl_db(spl, harmonics)[0])
+    mic = Microphones(["controller_mic"], np.asarray(mic_position_m, dtype=float).reshape(1, 3))
+    try:
+        res = microphone_levels(src, mic, z_harmonics=tuple(z_harmonics), upsample=upsample)
+    except ValueError as exc:  # z harmonics beyond the resolved spectrum
+        raise PlantError(f"{exc}: raise the upsampling") from None
+    return res.z_db, float(res.bvispl_db[0]), float(res.oaspl_db[0])
 
 
 def plant_key(case, model: str, window: WindowSpec, mic_position_m, include_baseline_residual: bool, upsample=None) -> str:
@@ -105,7 +79,7 @@ class RotorPlant:
 
     def __init__(self, case, model: str = "torsion_only", window: WindowSpec = WindowSpec(), mic_position_m=None,
                  z_harmonics=(6, 17), include_baseline_residual: bool = True, upsample=None,
-                 solve=None, operator_fn=None, outputs_fn=None, inflow_fn=_default_inflow):
+                 solve=None, operator_fn=None, outputs_fn=None, inflow_fn=_FREE_WAKE):
         if model not in ("full", "torsion_only"):
             raise PlantError(f"model={model!r}: allowed 'full', 'torsion_only'")
         if mic_position_m is None:
@@ -115,13 +89,11 @@ class RotorPlant:
         self.mic_position_m = np.asarray(mic_position_m, dtype=float)
         self.z_harmonics, self.upsample = tuple(z_harmonics), upsample
         self.include_baseline_residual = include_baseline_residual
-        self._solve = solve or _default_solver()
-        self._inflow_fn = inflow_fn
-        # The real rotor with the free wake shares its baseline with the other processes (baseline_cache).
-        self._shared_baseline = solve is None and inflow_fn is _default_inflow
-        # Every case warm-starts from a copy of the same converged baseline wake: order-independent results,
-        # ~10x cheaper than a fresh free wake (measured coarse case: 36-52 s against 624 s).
-        self._baseline_inflow = None
+        # The rotor node's path from a command to a solution (baseline once, shared with the other processes;
+        # every case from a copy of the converged baseline wake). solve / inflow_fn: stand-ins for tests.
+        from bvi_rotor_sim.response import RotorResponse
+        new_inflow = None if inflow_fn == _FREE_WAKE else (lambda: inflow_fn(case) if inflow_fn else None)
+        self.response = RotorResponse(case, model, _FREE_WAKE, solve=solve, new_inflow=new_inflow)
         self._operator_fn = operator_fn or _default_operator()
         self._outputs = outputs_fn or (lambda sol: acoustic_outputs(case, sol, self.mic_position_m, self.z_harmonics,
                                                                     upsample))
@@ -130,7 +102,11 @@ class RotorPlant:
 
     @classmethod
     def from_case_file(cls, case_path, cfg, **kw):
+        """The plant of a case file and controller config; it hears the first microphone of the config's
+        observer file (plant.observers_file), the acoustics node's controller microphone."""
+        from bvi_acoustics.observers import load_microphones
         from bvi_rotor_sim.case import load_case
+        kw.setdefault("mic_position_m", load_microphones(cfg.observers_file or None).position_m[0])
         return cls(load_case(case_path), cfg.model, cfg.window, z_harmonics=cfg.z_harmonics,
                    include_baseline_residual=cfg.include_baseline_residual, **kw)
 
@@ -143,25 +119,11 @@ class RotorPlant:
     def baseline(self) -> Baseline:
         """Uncontrolled solution, its torsion operator (Eq. 2 linearised about it) and the inverse."""
         if self._baseline is None:
-            if self._shared_baseline:
-                from bvi_rotor_sim.baseline_cache import solved_baseline
-                sol, inflow = solved_baseline(self.case, self.model, "free_wake", lambda: self._inflow_fn(self.case),
-                                              self._solve)
-                self._baseline_inflow = copy.deepcopy(inflow)
-            else:
-                inflow = self._inflow()
-                sol = self._solve(self.case, model=self.model, **inflow)
-                self._baseline_inflow = copy.deepcopy(inflow.get("inflow"))
+            sol = self.response.baseline
             op = self._operator_fn(self.case, sol)
             inv = TorsionInverse(op, self.window, self.include_baseline_residual)
             self._baseline = Baseline(sol, op, inv)
         return self._baseline
-
-    def _inflow(self):
-        """The baseline's fresh inflow; after the baseline, a copy of its converged state."""
-        if self._baseline_inflow is not None:
-            return {"inflow": copy.deepcopy(self._baseline_inflow)}
-        return {} if self._inflow_fn is None else {"inflow": self._inflow_fn(self.case)}
 
     @property
     def inverse(self) -> TorsionInverse:
@@ -176,7 +138,7 @@ class RotorPlant:
         if not np.any(u) and base.output is not None:
             return base.output
         torque = base.inverse.torque_nm(u)
-        sol = self._solve(self.case, model=self.model, torque_nm=torque, initial=base.solution, **self._inflow())
+        sol = self.response.solve(torque)
         z, bvispl, oaspl = self._outputs(sol)
         out = PlantOutput(u, np.asarray(z, dtype=float), bvispl, oaspl, torque, sol)
         if not np.any(u):
@@ -185,15 +147,3 @@ class RotorPlant:
 
     def __call__(self, u_rad):
         return self.evaluate(u_rad).z_db
-
-
-_PLANTS = {}
-
-
-def evaluate_control(case, model, u, baseline=None, **plant_options):
-    """z (dB) for u on the rotor simulator; `baseline` is a RotorPlant to reuse (else one is cached per plant key)."""
-    plant = baseline
-    if plant is None:
-        plant = RotorPlant(case, model, **plant_options)
-        plant = _PLANTS.setdefault(plant.key, plant)
-    return plant(u)

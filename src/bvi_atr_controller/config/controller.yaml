@@ -29,3 +29,4 @@ inverse:
   include_baseline_residual: true   # torques realise baseline + increment (the residual of the baseline in Eq. 2 is commanded too)
 plant:
   model: torsion_only         # rotor model of the open-loop database and the synthetic closed loop
+  observers_file: ""          # observer YAML whose first microphone the plant hears (empty: the acoustics package's); give the acoustics node the same file

@@ -1,8 +1,9 @@
 """The converged uncontrolled solution and its inflow state, solved once and shared between processes.
 
 The rotor node, the controller's plant and every identification worker start from the same baseline.
-With a cache folder (argument, or the environment variable BVI_BASELINE_CACHE that `bvi.py` sets for
-the nodes it starts) the first process solves it under a file lock and the others wait and load it,
+With a cache folder (RotorResponse passes it: its argument, or the environment variable BVI_BASELINE_CACHE
+that `bvi.py` sets for the nodes it starts) the first process solves it under a file lock and the others
+wait and load it,
 instead of all solving it at once on the same cores. The key covers the whole case, the model, the
 inflow model and the rotor package's source code.
 """
@@ -15,7 +16,7 @@ import pickle
 import time
 from pathlib import Path
 
-CACHE_ENV = "BVI_BASELINE_CACHE"
+CACHE_ENV = "BVI_BASELINE_CACHE"  # read by response.RotorResponse, set by the launcher
 _PACKAGE = Path(__file__).resolve().parent
 _NOT_CACHED = ("_systems", "_factored_nodes", "progress")  # LU factors (rebuilt on load), callbacks
 # Modules that do not take part in the solution: the ROS node, the standalone driver, the fan plot.
@@ -55,8 +56,7 @@ def _portable(inflow):
 def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cache_dir=None, log=print):
     """(solution, inflow) of the uncontrolled case: solve(case, model=, inflow=make_inflow()), or the
     cached result for the same key. The returned inflow is the converged state (LU factors rebuilt)."""
-    cache_dir = cache_dir or os.environ.get(CACHE_ENV) or None
-    if cache_dir is None:
+    if not cache_dir:
         inflow = make_inflow()
         return solve(case, model=model, inflow=inflow), inflow
     folder = Path(cache_dir)

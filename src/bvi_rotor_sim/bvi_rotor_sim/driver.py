@@ -1,6 +1,7 @@
 """Standalone rotor driver (no ROS): trimmed periodic solution -> npz, JSON, PNG in an output folder.
 
-python3 -m bvi_rotor_sim.driver --case FILE --model full|torsion_only --out DIR [--inflow uniform|drees]
+python3 -m bvi_rotor_sim.driver --case FILE --model full|torsion_only --out DIR [--inflow free_wake|uniform|drees]
+With --inflow free_wake (the BEM) it also writes surface_pressure.npz, the input of `bvi.py acoustics`.
 """
 import argparse
 import json
@@ -10,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .case import CaseError, load_case
-from .inflow import make_inflow
+from .inflow import INFLOW_MODELS, make_inflow
 from .postprocess import at_radius, high_pass_per_rev, rotor_info_fields
 from .solver import solve_rotor
 
@@ -108,7 +109,8 @@ def main(argv=None) -> int:
     p.add_argument("--case", default=None, help="case YAML (default: config/hart2_default.yaml)")
     p.add_argument("--model", default="full", choices=("full", "torsion_only"))
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--inflow", default="uniform", choices=("uniform", "drees"))
+    p.add_argument("--inflow", default="uniform", choices=INFLOW_MODELS,
+                   help="free_wake: the BEM, which also writes surface_pressure.npz (minutes); default uniform")
     p.add_argument("--no-plots", action="store_true")
     args = p.parse_args(argv)
     try:

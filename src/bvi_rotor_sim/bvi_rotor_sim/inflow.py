@@ -104,9 +104,16 @@ class DreesInflow(UniformInflow):
         return 1.0 + x * (kx * np.cos(self.psi_rad)[:, None] + ky * np.sin(self.psi_rad)[:, None])
 
 
+INFLOW_MODELS = ("free_wake", "uniform", "drees")  # the registry of make_inflow
+
+
 def make_inflow(name: str, case) -> InflowModel:
-    """'uniform' or 'drees' (the free-wake BEM lives in bem/)."""
+    """The inflow model `name` of INFLOW_MODELS for a case: 'free_wake' (the BEM with its free wake, the
+    only one that gives the surface pressure the acoustics needs), 'uniform' or 'drees'."""
+    if name == "free_wake":
+        from .bem.free_wake import FreeWakeInflow  # numba kernels: imported only when used
+        return FreeWakeInflow.from_case(case)
     models = {"uniform": UniformInflow, "drees": DreesInflow}
     if name not in models:
-        raise ValueError(f"inflow = {name!r}: allowed {sorted(models)}")
+        raise ValueError(f"inflow = {name!r}: allowed {list(INFLOW_MODELS)}")
     return models[name](case)

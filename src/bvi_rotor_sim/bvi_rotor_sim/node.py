@@ -2,7 +2,7 @@
 and /clock (simulated time); /atr/torque_command applied from the next revolution on.
 
     python -m bvi_rotor_sim.node --ros-args --params-file src/bvi_rotor_sim/config/rotor_sim.params.yaml
-A thin adapter over bvi_rotor_sim.case.load_case and bvi_rotor_sim.solver.solve_rotor.
+A thin adapter over bvi_rotor_sim.case.load_case and bvi_rotor_sim.response.RotorResponse.
 Choice: the solver returns the periodic (steady) response to a torque law, so the node solves once per
 new command (warm start from the baseline) and publishes that periodic revolution as /rotor/blade_state
 at every revolution tick until the next command: the physics is identical and the loop is not paced by
@@ -11,12 +11,13 @@ each new solution and every `surface_every` revolutions (identical data in betwe
 bag). After idle_after_revolutions ticks of one solution it ticks every idle_period_s until the next
 command. Without a controller it keeps running on the last command.
 """
-import copy
 import sys
 import time
 
 import numpy as np
 
+from bvi_rotor_sim.inflow import INFLOW_MODELS
+from bvi_rotor_sim.response import RotorResponse
 from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
 from bvi_ros.runtime import ParameterError, declare, interruptible, node_main
 
@@ -26,8 +27,7 @@ PARAMETERS = [
     ("revolution_period_s", 0.05, "wall-clock pause between revolution ticks (0 = as fast as possible)",
      (0.0, 60.0)),
     ("max_revolutions", 0, "stop after this many revolutions (0 = run until stopped)", (0, 10_000_000)),
-    ("inflow", "free_wake", "wake model; free_wake (the BEM) gives the surface pressure",
-     ("free_wake", "uniform", "drees")),
+    ("inflow", "free_wake", "wake model; free_wake (the BEM) gives the surface pressure", INFLOW_MODELS),
     ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
     ("wait_for_subscribers", 0, "before revolution 0, wait for this many /rotor/blade_state subscribers "
      "(e.g. the recorder)", (0, 1000)),
@@ -89,8 +89,7 @@ class RotorSimNode:
         self.step = 0  # control step in force
         self.torque_nm = None
         self.solution = None
-        self.baseline = None
-        self.baseline_inflow = None  # converged baseline wake, copied for every command
+        self.response = RotorResponse(self.case, self.model, self.p["inflow"], log=self._log)
         self._fresh = False
         self._published = 0
         self.revolution = 0
@@ -104,32 +103,14 @@ class RotorSimNode:
     def _log(self, text):
         self.node.get_logger().info(text)
 
-    def _inflow(self):
-        """The baseline's fresh inflow, then a copy of its converged state per command: the same warm start
-        as the identification plant (bvi_atr_controller.plant), so a command gives the z the database predicts."""
-        if self.baseline_inflow is not None:
-            return copy.deepcopy(self.baseline_inflow)
-        kind = self.p["inflow"]
-        if kind == "free_wake":
-            from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
-            return FreeWakeInflow.from_case(self.case)
-        from bvi_rotor_sim import inflow
-        return inflow.UniformInflow(self.case) if kind == "uniform" else inflow.DreesInflow(self.case)
-
     def _solve(self, torque_nm):
-        from bvi_rotor_sim.solver import solve_rotor
+        """The rotor's response to torque_nm (None: the baseline), through the same RotorResponse as the
+        identification plant, so a command gives the z the database predicts."""
         self._fresh = True  # the next published revolution carries the new surface pressure
         self._published = 0  # revolutions of this solution published so far
         t0 = time.perf_counter()
         with interruptible():
-            if self.baseline is None:  # solved once per case, model and inflow for every process (cache folder)
-                from bvi_rotor_sim.baseline_cache import solved_baseline
-                solution, inflow = solved_baseline(self.case, self.model, self.p["inflow"], self._inflow,
-                                                   solve_rotor, log=self._log)
-                self.baseline_inflow = copy.deepcopy(inflow)
-            else:
-                solution = solve_rotor(self.case, model=self.model, torque_nm=torque_nm, initial=self.baseline,
-                                       inflow=self._inflow())
+            solution = self.response.baseline if torque_nm is None else self.response.solve(torque_nm)
         wall = time.perf_counter() - t0
         self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
                   f"{solution.thrust_n:.1f} N, {wall:.2f} s")
@@ -178,7 +159,6 @@ class RotorSimNode:
         self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline")
         spin(0.0)
         self.solution, wall = self._solve(None)
-        self.baseline = self.solution
         if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)
             self.solution, wall = self._solve(np.zeros((2, self.case.n_azimuth)))
         end = time.monotonic() + self.p["wait_for_subscribers_s"]
