@@ -1,7 +1,6 @@
 """Study configuration (config/study.yaml, config/study_quick.yaml) -> validated StudyConfig; stage input hash."""
 import hashlib
 import json
-import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -14,8 +13,8 @@ QUICK_CONFIG = ROOT / "config" / "study_quick.yaml"
 KINDS = ("open_loop", "closed_loop")
 MODELS = ("full", "torsion_only")
 # What a stage's result depends on besides its own settings: the cores, the nodes, the launcher.
-CODE_PATHS = ("src/bvi_rotor_sim", "src/bvi_acoustics", "src/bvi_atr_controller", "src/bvi_msgs",
-              "bvi_cli/launch.py", "bvi_cli/processes.py", "bvi_cli/recorder.py", "bvi_cli/convert.py")
+CODE_PATHS = ("src/bvi_rotor_sim", "src/bvi_acoustics", "src/bvi_atr_controller", "src/bvi_msgs", "src/bvi_ros",
+              "bvi_cli/launch.py", "bvi_cli/processes.py", "bvi_cli/recorder.py")
 
 
 class StudyConfigError(ValueError):
@@ -125,21 +124,16 @@ def load_study(path) -> StudyConfig:
 
 
 def code_version() -> str:
-    """Digest of the committed trees and the uncommitted changes of CODE_PATHS (git), else of the files."""
-    h = hashlib.sha256()
-    try:
-        h.update(subprocess.run(["git", "ls-tree", "-r", "HEAD", "--", *CODE_PATHS], cwd=ROOT, check=True,
-                                capture_output=True).stdout)
-        h.update(subprocess.run(["git", "diff", "HEAD", "--", *CODE_PATHS], cwd=ROOT, check=True,
-                                capture_output=True).stdout)
-        untracked = subprocess.run(["git", "ls-files", "--others", "--exclude-standard", "--", *CODE_PATHS],
-                                   cwd=ROOT, check=True, capture_output=True, text=True).stdout.split()
-    except (OSError, subprocess.CalledProcessError):
-        untracked = [str(p.relative_to(ROOT)) for c in CODE_PATHS for p in sorted((ROOT / c).rglob("*.py"))]
-    for name in sorted(untracked):
-        if name.endswith((".py", ".yaml", ".msg", ".srv")):
-            h.update(name.encode() + (ROOT / name).read_bytes())
-    return h.hexdigest()[:16]
+    """Digest (bvi_rotor_sim.provenance, the one every cache key uses) of the sources, configs and interfaces
+    under CODE_PATHS, as they are in the working tree."""
+    from bvi_rotor_sim.provenance import source_digest
+    files = []
+    for c in CODE_PATHS:
+        path = ROOT / c
+        candidates = [path] if path.is_file() else sorted(path.rglob("*"))
+        files += [p for p in candidates if p.is_file() and p.suffix in (".py", ".yaml", ".msg", ".srv")
+                  and "__pycache__" not in p.parts]
+    return source_digest(files)
 
 
 def apply_overrides(d: dict, overrides: dict, where: str, what: str) -> dict:

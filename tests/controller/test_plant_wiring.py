@@ -125,7 +125,7 @@ def test_every_case_warm_starts_from_the_same_baseline_wake():
 
 
 def test_database_digest_covers_the_plant_chain_not_the_control_law():
-    from bvi_atr_controller.farm_client import plant_chain_files
+    from bvi_atr_controller.database import plant_chain_files
     names = {(f.parent.name, f.name) for f in plant_chain_files()}
     for must in [("bvi_atr_controller", "plant.py"), ("bvi_atr_controller", "inverse.py"),
                  ("bvi_atr_controller", "harmonics.py"), ("bvi_rotor_sim", "solver.py"), ("bvi_acoustics", "f1a.py")]:

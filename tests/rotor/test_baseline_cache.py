@@ -105,14 +105,23 @@ def test_free_wake_state_round_trip(tmp_path):
     np.testing.assert_array_equal(solved.surface_pressure().pressure_pa, loaded.surface_pressure().pressure_pa)
 
 
-def test_code_hash_covers_the_numerical_core_not_the_node(tmp_path, monkeypatch):
+def test_code_hash_covers_the_numerical_core_not_the_node(tmp_path):
+    """The digest of a copy of the package: an edit of the node leaves it, an edit of the wake changes it,
+    and the copy's digest equals the original's (files are named inside their package)."""
     import shutil
+    from types import SimpleNamespace
+
+    import bvi_rotor_sim
     from bvi_rotor_sim import baseline_cache
+    from bvi_rotor_sim.provenance import package_sources, source_digest
+    src = Path(bvi_rotor_sim.__file__).resolve().parent
     pkg = tmp_path / "bvi_rotor_sim"
-    shutil.copytree(baseline_cache._PACKAGE, pkg, ignore=shutil.ignore_patterns("__pycache__"))
-    monkeypatch.setattr(baseline_cache, "_PACKAGE", pkg)
-    before = baseline_cache.code_hash()
+    shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    copy = SimpleNamespace(__file__=str(pkg / "__init__.py"), OUTSIDE_RESULTS=bvi_rotor_sim.OUTSIDE_RESULTS)
+    digest = lambda: source_digest(package_sources(copy))
+    before = digest()
+    assert before == baseline_cache.code_hash()
     (pkg / "node.py").write_text((pkg / "node.py").read_text() + "\n# ROS layer edit\n")
-    assert baseline_cache.code_hash() == before
+    assert digest() == before
     (pkg / "bem" / "wake.py").write_text((pkg / "bem" / "wake.py").read_text() + "\n# core edit\n")
-    assert baseline_cache.code_hash() != before
+    assert digest() != before

@@ -10,3 +10,6 @@ radiated and the N_b blades are summed as exact time shifts p(t) = sum_k p_1(t +
 source data Fourier-interpolated to default_upsample x N_psi samples per revolution with spectral
 time derivatives; cubic Lagrange interpolation of each panel's contribution in reception time.
 """
+
+# Modules that take part in no level the pipeline computes (bvi_rotor_sim.provenance.package_sources).
+OUTSIDE_RESULTS = ("node.py", "driver.py", "plots.py")

@@ -10,3 +10,8 @@ plant          RotorPlant: u -> rotor sim -> FW-H -> z
 config         config/controller.yaml -> ControllerConfig, make_controller
 driver         standalone closed loop (python3 -m bvi_atr_controller.driver)
 """
+
+# The controller modules an identification case runs (u -> torques -> rotor -> z). Choice: the control law
+# (multicyclic, safety, identification fit, config) is left out of the database key, so tuning it keeps the
+# database (37 cases, 32 min at the paper's resolution); ROS adapters and drivers too.
+PLANT_CHAIN = ("plant.py", "inverse.py", "harmonics.py")

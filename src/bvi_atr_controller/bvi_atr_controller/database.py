@@ -190,3 +190,27 @@ def run_database(evaluate, cases, progress=None, plant_key: str = "", model: str
     if len(sizes) > 1:
         raise DatabaseError(f"cases returned z of different lengths {sorted(sizes)}")
     return Database.assemble(cases, results, plant_key, model, meta)
+
+
+def plant_chain_files() -> list:
+    """The Python sources whose code a database case executes: the rotor core and the acoustics core (each
+    package's own declaration, OUTSIDE_RESULTS) and the controller's PLANT_CHAIN."""
+    import bvi_acoustics
+    import bvi_atr_controller
+    from bvi_rotor_sim.baseline_cache import core_source_files
+    from bvi_rotor_sim.provenance import package_sources
+    controller = Path(bvi_atr_controller.__file__).resolve().parent
+    chain = [controller / name for name in bvi_atr_controller.PLANT_CHAIN]
+    return core_source_files() + package_sources(bvi_acoustics) + chain
+
+
+def core_code_digest() -> str:
+    """Digest of plant_chain_files(): a worker running other code, or a changed solver, must not be mixed in."""
+    from bvi_rotor_sim.provenance import source_digest
+    return source_digest(plant_chain_files())
+
+
+def wire_key(plant_key: str) -> str:
+    """The plant key plus the cores' code digest: what a request carries and a worker checks, and what
+    keys the database (choice: a worker running other code, or a changed solver, must not be mixed in)."""
+    return f"{plant_key}@code-{core_code_digest()}"

@@ -99,7 +99,9 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, help="max control steps (default: the config's)")
     a = ap.parse_args(argv)
     cfg = load_config(a.config)
+    from .database import wire_key
     evaluate, key, inverse = build_plant(a.plant, cfg, a.case)
+    key = wire_key(key)  # the database key carries the plant chain's code digest, as the farmed databases do
     db = ensure_database(cfg, evaluate, key, a.database or Path(a.out) / "database", progress=print)
     model = identify(db, cfg.degree)
     print(f"identified T: degree {cfg.degree}, min R^2 {np.nanmin(model.r2):.5f}, "

@@ -13,45 +13,7 @@ import numpy as np
 
 from bvi_ros.wire import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
 
-from .database import Database, DatabaseError, Progress, case_key
-
-
-# Modules a database case runs through: the rotor core (the files its baseline cache hashes), the
-# acoustics core and the controller's plant chain. Choice: the control law (multicyclic, safety,
-# identification fit, config) is left out, so tuning it keeps the database (37 cases, 32 min at the
-# paper's resolution); ROS adapters, drivers and plots too.
-_ACOUSTICS_NOT_IN_CASES = ("node.py", "driver.py", "plots.py")
-_CONTROLLER_PLANT_CHAIN = ("plant.py", "inverse.py", "harmonics.py")
-
-
-def plant_chain_files() -> list:
-    """The Python sources whose code a database case executes (what core_code_digest hashes)."""
-    from pathlib import Path
-
-    from bvi_rotor_sim.baseline_cache import core_source_files
-    src = Path(__file__).resolve().parents[3] / "src"
-    acoustics = [f for f in sorted((src / "bvi_acoustics" / "bvi_acoustics").rglob("*.py"))
-                 if f.name not in _ACOUSTICS_NOT_IN_CASES]
-    controller = [src / "bvi_atr_controller" / "bvi_atr_controller" / name for name in _CONTROLLER_PLANT_CHAIN]
-    return core_source_files() + acoustics + controller
-
-
-def core_code_digest() -> str:
-    """sha256 of plant_chain_files(): a worker running other code, or a changed solver, must not be mixed in."""
-    import hashlib
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[3]
-    h = hashlib.sha256()
-    for f in plant_chain_files():
-        h.update(f.relative_to(root).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def wire_key(plant_key: str) -> str:
-    """The plant key plus the cores' code digest: what a request carries and a worker checks, and what
-    keys the database (choice: a worker running other code, or a changed solver, must not be mixed in)."""
-    return f"{plant_key}@code-{core_code_digest()}"
+from .database import Database, DatabaseError, Progress, case_key, wire_key
 
 
 class FarmError(RuntimeError):

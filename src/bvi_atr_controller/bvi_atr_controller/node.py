@@ -37,7 +37,7 @@ PARAMETERS = [
 
 def database_stem(cache_dir, plant_key: str, model: str, design: dict) -> Path:
     """Cache path keyed by every input of the database: the plant key (whole case, model, window,
-    microphone, inverse and FW-H options, and the cores' code: see farm_client.wire_key), the design."""
+    microphone, inverse and FW-H options, and the cores' code: see database.wire_key), the design."""
     blob = json.dumps({"plant": plant_key, "model": model, "design": design}, sort_keys=True)
     return Path(cache_dir) / "identification" / hashlib.sha256(blob.encode()).hexdigest()[:20]
 
@@ -100,7 +100,7 @@ class ControllerNode:
         from .identification import identify
         self._status("identifying", "building the plant (baseline rotor solution, torsion inverse)")
         t0 = time.perf_counter()
-        from .farm_client import wire_key
+        from .database import wire_key
         with interruptible():
             plant, key, inverse = build_plant(self.p["plant"], self.cfg, self.p["case_file"] or None)  # solves the baseline
         del plant  # the workers evaluate the cases: its baseline wake (~4 GB at the paper's resolution) is not needed here

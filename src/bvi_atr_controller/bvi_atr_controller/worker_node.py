@@ -43,7 +43,7 @@ class WorkerNode:
         except ConfigError as exc:
             raise ParameterError(f"parameter 'config_file': {exc}") from None
         try:
-            from .farm_client import wire_key
+            from .database import wire_key
             self.evaluate, key, _ = build_plant(self.p["plant"], cfg, self.p["case_file"] or None, need_inverse=False)
             self.key = wire_key(key)
         except ValueError as exc:  # CaseError and friends are ValueErrors naming file/key/value

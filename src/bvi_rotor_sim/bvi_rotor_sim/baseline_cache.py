@@ -3,8 +3,7 @@
 The rotor node, the controller's plant and every identification worker start from the same baseline.
 With a cache folder (RotorResponse passes it: its argument, or the environment variable BVI_BASELINE_CACHE
 that `bvi.py` sets for the nodes it starts) the first process solves it under a file lock and the others
-wait and load it,
-instead of all solving it at once on the same cores. The key covers the whole case, the model, the
+wait and load it, instead of all solving it at once on the same cores. The key covers the whole case, the model, the
 inflow model and the rotor package's source code.
 """
 import copy
@@ -16,25 +15,21 @@ import pickle
 import time
 from pathlib import Path
 
+from .provenance import package_sources, source_digest
+
 CACHE_ENV = "BVI_BASELINE_CACHE"  # read by response.RotorResponse, set by the launcher
-_PACKAGE = Path(__file__).resolve().parent
 _NOT_CACHED = ("_systems", "_factored_nodes", "progress")  # LU factors (rebuilt on load), callbacks
-# Modules that do not take part in the solution: the ROS node, the standalone driver, the fan plot.
-_NOT_HASHED = ("node.py", "driver.py", "fanplot.py")
 
 
 def core_source_files() -> list:
     """The rotor package's Python sources that take part in a solution (also the controller's database key)."""
-    return sorted(p for p in _PACKAGE.rglob("*.py") if p.relative_to(_PACKAGE).as_posix() not in _NOT_HASHED)
+    import bvi_rotor_sim
+    return package_sources(bvi_rotor_sim)
 
 
 def code_hash() -> str:
-    """sha256 of the numerical core's Python sources (a change there invalidates every cached baseline)."""
-    h = hashlib.sha256()
-    for path in core_source_files():
-        h.update(path.relative_to(_PACKAGE).as_posix().encode())
-        h.update(path.read_bytes())
-    return h.hexdigest()[:16]
+    """Digest of the numerical core's Python sources (a change there invalidates every cached baseline)."""
+    return source_digest(core_source_files())
 
 
 def baseline_key(case, model: str, inflow_name: str) -> str:
