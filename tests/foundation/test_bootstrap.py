@@ -1,8 +1,9 @@
-"""The bootstrap: a second run is a no-op; a bad lock gives a clear error naming the entry."""
+"""The bootstrap: a second run is a no-op (no step runs, no stamp changes); a bad lock gives a clear
+error naming the entry."""
+import os
 import shutil
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -10,18 +11,29 @@ from bvi_cli import bootstrap
 from tests.conftest import ROOT
 
 
-def test_second_bootstrap_is_a_quick_no_op():
-    if not bootstrap.PACKAGES_STAMP.is_file():
+def _stamp_state(path):
+    """(inode, mtime in ns, content) of a stamp: a step that runs unlinks and rewrites its stamp."""
+    st = path.stat()
+    return st.st_ino, st.st_mtime_ns, path.read_text()
+
+
+def test_second_bootstrap_is_a_no_op():
+    stamps = (bootstrap.PACKAGES_STAMP, bootstrap.BUILD_STAMP)
+    missing = [str(s) for s in stamps if not s.is_file()]
+    if missing:
+        # Inside the environment (`python3 bvi.py test` bootstraps first) or in CI a missing stamp
+        # means the bootstrap is broken; only a bare `pytest` in a fresh checkout may skip.
+        if os.environ.get("BVI_IN_ENV") == "1" or os.environ.get("CI") == "true":
+            pytest.fail(f"bootstrapped environment expected, but stamp(s) missing: {missing}")
         pytest.skip("environment was never bootstrapped in this checkout")
-    start = time.perf_counter()
+    before = {s: _stamp_state(s) for s in stamps}
     result = subprocess.run(["python3", str(ROOT / "bvi.py"), "bootstrap"], capture_output=True,
-                            text=True, timeout=60, env={k: v for k, v in __import__("os").environ.items()
-                                                        if k != "BVI_IN_ENV"})
-    elapsed_s = time.perf_counter() - start
-    assert result.returncode == 0, result.stderr
-    assert "[bootstrap]" not in result.stdout  # no step ran
+                            text=True, timeout=600, env={k: v for k, v in os.environ.items()
+                                                         if k != "BVI_IN_ENV"})
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "[bootstrap]" not in result.stdout, result.stdout  # no step ran (each step prints this line)
     assert "environment ready" in result.stdout
-    assert elapsed_s < 10.0  # generous: a no-op is ~0.3 s; a reinstall takes minutes
+    assert {s: _stamp_state(s) for s in stamps} == before  # no step rewrote its stamp
 
 
 def test_corrupted_lock_line_names_the_line(tmp_path):
