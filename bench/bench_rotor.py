@@ -1,5 +1,5 @@
 """Rotor benchmarks: trimmed periodic solution (uniform inflow), both models: wall time and peak memory.
-Targets (issue 3): full model < 10 s, only-torsion < 2 s on the default case."""
+Targets: full model < 10 s, only-torsion < 2 s on the default case."""
 import sys
 import time
 import tracemalloc

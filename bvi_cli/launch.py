@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_rotor_sim.inflow import INFLOW_MODELS
+from bvi_atr_controller.states import BEFORE_LOOP, STEP_STATES, ControlState
 
 from .processes import ROOT, Child, isolated_env, node_command
 
@@ -247,25 +248,25 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
         executor.spin_once(timeout_sec=0.1)
         elapsed = time.perf_counter() - t0
         for st in monitor.status[seen_status:]:
-            if st.state == "identifying":
+            if st.state == ControlState.IDENTIFYING:
                 print(f"[{_fmt_s(elapsed)}] {st.message}", flush=True)
             else:
                 if t_ident_end is None:
                     t_ident_end = elapsed
-                if st.state in ("finished",):
+                if st.state == ControlState.FINISHED:
                     print(f"[{_fmt_s(elapsed)}] controller finished: {st.message}", flush=True)
-                elif st.state == "settling":
+                elif st.state == ControlState.SETTLING:
                     print(f"[{_fmt_s(elapsed)}] {st.message}", flush=True)
-                elif st.state != "fault":
-                    steps = [s for s in monitor.status if s.state not in ("identifying", "settling", "finished")]
+                elif st.state != ControlState.FAULT:
+                    steps = [s for s in monitor.status if s.state not in BEFORE_LOOP | {ControlState.FINISHED}]
                     per = (elapsed - t_ident_end) / max(1, len(steps))
                     print(f"[{_fmt_s(elapsed)}] control step {st.control_step} at revolution {monitor.revolution}: "
                           f"J {st.cost:.5g}, state {st.state}, {st.message[:90]}; ~{per:.1f} s per step" +
                           (f", at most ~{_fmt_s(per * max(0, max_steps - st.control_step))} left" if max_steps else ""),
                           flush=True)
-            if st.state == "fault":
+            if st.state == ControlState.FAULT:
                 outcome, detail = "fault", st.message
-            if st.state == "finished" and finished_at is None:
+            if st.state == ControlState.FINISHED and finished_at is None:
                 finished_at = time.perf_counter()
         seen_status = len(monitor.status)
         if outcome == "fault":
@@ -307,7 +308,7 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
 
 
 def summarise(monitor, result, wall_s, bag) -> dict:
-    steps = [s for s in monitor.status if s.state not in ("identifying", "settling", "finished", "fault")]
+    steps = [s for s in monitor.status if s.state in STEP_STATES]
     final_cmd = monitor.commands[-1].control_step if monitor.commands else 0
     base = [h for h in monitor.harmonics if h.control_step == 0]
     last = [h for h in monitor.harmonics if h.control_step == final_cmd]
@@ -323,7 +324,7 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     out["cost_history"] = [float(s.cost) for s in steps]
     out["u_history_deg"] = [np.rad2deg(np.asarray(s.u_rad)).round(5).tolist() for s in steps]
     out["step_compute_s"] = [float(s.step_compute_s) for s in steps]
-    final_status = [s for s in monitor.status if s.state == "finished"]
+    final_status = [s for s in monitor.status if s.state == ControlState.FINISHED]
     if final_status:
         out["final_cost"] = float(final_status[-1].cost)
     m0 = [m for m in monitor.maps if m.control_step == 0]

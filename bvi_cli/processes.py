@@ -12,10 +12,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def isolated_env(base=None) -> dict:
-    """This run's own ROS domain (unless ROS_DOMAIN_ID is set), localhost discovery, UDP only."""
+def isolated_env(base=None, domain_id=None) -> dict:
+    """This run's own ROS domain (domain_id, else ROS_DOMAIN_ID if set, else a random one), localhost
+    discovery unless the environment names another range, UDP only."""
     env = dict(os.environ if base is None else base)
-    if not env.get("ROS_DOMAIN_ID"):
+    if domain_id:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    elif not env.get("ROS_DOMAIN_ID"):
         env["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ int(time.time())).randint(110, 200) % 101 + 1)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
@@ -41,6 +44,8 @@ class Child:
     """One node process; its output lines go to `on_line(name, line)`."""
 
     def __init__(self, name, argv, env, on_line):
+        """argv runs in the repository root, in a session of its own (a signal reaches it and its children
+        only); every output line goes to on_line(name, line) and is kept in `lines`."""
         self.name, self.argv = name, list(argv)
         self.proc = subprocess.Popen(self.argv, env=env, cwd=str(ROOT), stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True, bufsize=1,
@@ -70,12 +75,13 @@ class Child:
                 pass
 
     def stop(self, timeout_s: float = 15.0, sig=signal.SIGINT) -> int:
-        """SIGINT, then SIGTERM, then SIGKILL, each after `timeout_s`; returns the exit status."""
+        """SIGINT, then SIGTERM, then SIGKILL (to its whole process group), each after `timeout_s`; returns
+        the exit status."""
         for s in (sig, signal.SIGTERM, signal.SIGKILL):
             if not self.alive():
                 break
             try:
-                self.proc.send_signal(s)
+                os.killpg(self.proc.pid, s) if s == signal.SIGKILL else self.proc.send_signal(s)
             except ProcessLookupError:
                 break
             try:

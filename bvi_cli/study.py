@@ -15,7 +15,7 @@ from pathlib import Path
 
 import yaml
 
-from .processes import ROOT
+from .processes import ROOT, isolated_env
 from .study_config import (FULL_CONFIG, QUICK_CONFIG, StudyConfigError, apply_overrides, case_text, code_version,
                            load_study, stage_hash)
 
@@ -186,9 +186,9 @@ def main(argv) -> int:
                     _log(f"stage {stage.name}: no bag yet (report only)")
                 continue
             if watcher is None:
-                from .study_ros import Watcher, stage_env, study_domain_id
+                from .study_ros import Watcher, study_domain_id
                 domain = study_domain_id()
-                env = stage_env(domain)
+                env = isolated_env(domain_id=domain)
                 import os
                 os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                                        "FASTDDS_BUILTIN_TRANSPORTS")})

@@ -5,6 +5,7 @@ Uncontrolled = the last revolution under control step 0, controlled = the last u
 Table 2/3 layout of u, N_b/rev hub loads, the region behind the rotor, the controller cost per step.
 """
 import numpy as np
+from bvi_atr_controller.states import BEFORE_LOOP, STEP_STATES, ControlState
 
 from .replay import _pick, analyse, final_step, load_run
 
@@ -70,21 +71,22 @@ def analyse_bag(bag) -> dict:
             out[tag]["mic_spl_db"] = np.asarray(r["spl_db"]).tolist()
             out[tag]["mic_harmonics"] = np.asarray(r["harmonics"]).astype(int).tolist()
     out["tip_torsion_difference_p2p_deg"] = float(np.ptp(res["tip_torsion_difference_deg"]))
-    steps = [s for s in run["status"] if s["state"] not in ("identifying", "settling", "finished", "fault")]
+    steps = [s for s in run["status"] if s["state"] in STEP_STATES]
     out["control_steps"] = len(steps)
     out["step_compute_s"] = [float(s["step_compute_s"]) for s in steps]
     out["cost_history"] = [float(s["cost"]) for s in run["status"]
-                           if s["state"] not in ("identifying", "settling", "fault")]
+                           if s["state"] not in BEFORE_LOOP | {ControlState.FAULT}]
     final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)
     out["u_final_rad"] = np.asarray(final_u).tolist()
-    zs = [s["z_db"] for s in run["status"] if s["state"] not in ("identifying", "settling", "fault")
+    zs = [s["z_db"] for s in run["status"] if s["state"] not in BEFORE_LOOP | {ControlState.FAULT}
           and np.all(np.isfinite(s["z_db"]))]
     out["z_final_db"] = np.asarray(zs[-1]).tolist() if zs else None
     out["u_deg"] = {n: float(v) for n, v in zip(U_NAMES, np.rad2deg(np.asarray(final_u)))}
     out["states"] = [s["state"] for s in run["status"]]
-    out["messages"] = [s["message"] for s in run["status"] if s["state"] in ("finished", "step_limit", "fault",
-                                                                            "converged")][-3:]
-    out["identification_messages"] = [s["message"] for s in run["status"] if s["state"] == "identifying"][-2:]
+    ends = {ControlState.FINISHED, ControlState.STEP_LIMIT, ControlState.FAULT, ControlState.CONVERGED}
+    out["messages"] = [s["message"] for s in run["status"] if s["state"] in ends][-3:]
+    out["identification_messages"] = [s["message"] for s in run["status"]
+                                      if s["state"] == ControlState.IDENTIFYING][-2:]
     if run["command"]:
         torque = np.asarray(run["command"][-1]["torque_nm"])
         out["peak_torque_nm"] = float(np.max(np.abs(torque))) if torque.size else float("nan")

@@ -305,7 +305,7 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
                 lines += _identification_lines(FIGS[name][4], q)
     total = sum(float(s.get("wall_s", 0.0)) for s in stamps.values())
     complete = all(stamps.get(st.name, {}).get("outcome") == "finished" for st in cfg.stages)
-    rows.append(_row("total wall time of the stages (issue target)" + ("" if complete else
+    rows.append(_row("total wall time of the stages (target)" + ("" if complete else
                      ": INCOMPLETE, not all stages finished"), PAPER["total_wall_s"], total, "s",
                      "study_stage.json of each bag", 0, "", limit=True))
     lines = ["## Findings (derived from the numbers)", ""] + _findings(analyses, numbers) + [""] + lines
@@ -339,7 +339,7 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
     if problems:
         head += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
     if checks:
-        head += ["## Done-when check (issue 8)", "",
+        head += ["## Done-when check", "",
                  "| case | BVISPL reduced at the controller mic | BVISPL reduced behind the rotor (mean, x > R) | "
                  "tip twist p2p < 1 deg |", "|---|---|---|---|"]
         for t, m, b, w in checks:

@@ -2,13 +2,10 @@
 recorded enough (spectra + the first noise map), and `bvi.py run` launches as child processes."""
 import os
 import random
-import signal
-import subprocess
 import sys
-import threading
 import time
 
-from .processes import ROOT
+from .processes import ROOT, Child
 
 
 def study_domain_id() -> str:
@@ -16,54 +13,21 @@ def study_domain_id() -> str:
     return os.environ.get("ROS_DOMAIN_ID") or str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 101))
 
 
-def stage_env(domain_id: str) -> dict:
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=domain_id, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               FASTDDS_BUILTIN_TRANSPORTS="UDPv4", PYTHONUNBUFFERED="1")
-    return env
-
-
-class Launch:
-    """`python bvi.py run ...` as a child process; its lines are printed with a prefix and kept."""
+class Launch(Child):
+    """`python bvi.py run ...` as a child process; its lines are printed with the stage's tag and kept."""
 
     def __init__(self, tag: str, args, env, log):
-        self.tag, self.argv = tag, [sys.executable, str(ROOT / "bvi.py"), "run", *map(str, args)]
-        self.lines = []
-        self._log = log
-        log(f"[{tag}] $ {' '.join(self.command_text())}")
-        self.proc = subprocess.Popen(self.argv, env=env, cwd=str(ROOT), stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, bufsize=1, start_new_session=True)
-        self._thread = threading.Thread(target=self._pump, daemon=True)
-        self._thread.start()
+        argv = [sys.executable, str(ROOT / "bvi.py"), "run", *map(str, args)]
+        self.tag = tag
+        log(f"[{tag}] $ {' '.join(['python3', 'bvi.py', 'run', *argv[3:]])}")
+        super().__init__(tag, argv, env, lambda name, line: log(f"[{name}] {line}"))
 
     def command_text(self):
         return ["python3", "bvi.py", "run", *self.argv[3:]]
 
-    def _pump(self):
-        for line in self.proc.stdout:
-            line = line.rstrip("\n")
-            self.lines.append(line)
-            self._log(f"[{self.tag}] {line}")
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
     def stop(self, grace_s: float = 60.0) -> int:
         """SIGINT (the launcher stops its nodes and closes the bag), then SIGTERM, then SIGKILL."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if not self.alive():
-                break
-            try:
-                os.killpg(self.proc.pid, sig) if sig == signal.SIGKILL else self.proc.send_signal(sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout=grace_s)
-            except subprocess.TimeoutExpired:
-                continue
-        self.proc.wait()
-        self._thread.join(timeout=5.0)
-        return self.proc.returncode
+        return super().stop(timeout_s=grace_s)
 
 
 class Watcher:

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from bvi_atr_controller.states import BEFORE_LOOP
 
 from .recorder import BagError, bag_file, read_bag
 
@@ -205,7 +206,7 @@ class RunLogger:
 
     def _atr_status(self, d):
         import rerun as rr
-        if d["state"] in ("identifying", "settling"):
+        if d["state"] in BEFORE_LOOP:
             rr.log("/control/log", rr.TextLog(f"{d['state']}: {d['message']}"))
             return
         rr.log("/control/cost", rr.Scalars(float(d["cost"])))

@@ -1,4 +1,4 @@
-"""Biot-Savart kernels against closed forms (issue 4 verification)."""
+"""Biot-Savart kernels against closed forms."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Panel influence coefficients and the Morino solver: sphere (issue 4 verification)."""
+"""Panel influence coefficients and the Morino solver: sphere."""
 import numpy as np
 import pytest
 

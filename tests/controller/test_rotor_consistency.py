@@ -1,15 +1,15 @@
-"""Inverse-forward consistency with the rotor simulator's only-torsion model (issue 6 verification):
+"""Inverse-forward consistency with the rotor simulator's only-torsion model:
 torques from the inverse fed to solve_rotor(model="torsion_only", torque_nm=...) reproduce the commanded
 window harmonics 4-5 within 1 % and leave the response outside the window within 2 % of the baseline."""
 import numpy as np
 import pytest
 
-solver = pytest.importorskip("bvi_rotor_sim.solver")
-from bvi_rotor_sim.case import COARSE_CASE, load_case  # noqa: E402
-from bvi_rotor_sim.torsion_only import torsion_operator  # noqa: E402
+from bvi_rotor_sim import solver
+from bvi_rotor_sim.case import COARSE_CASE, load_case
+from bvi_rotor_sim.torsion_only import torsion_operator
 
-from bvi_atr_controller.harmonics import WindowSpec, fit_window_harmonics, window_coordinate  # noqa: E402
-from bvi_atr_controller.inverse import TorsionInverse  # noqa: E402
+from bvi_atr_controller.harmonics import WindowSpec, fit_window_harmonics, window_coordinate
+from bvi_atr_controller.inverse import TorsionInverse
 
 U = np.deg2rad([-0.229, 0.001, 0.024, 0.035, 0.144, -0.048, 0.042, -0.002])  # paper Table 2
 

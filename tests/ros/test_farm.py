@@ -1,4 +1,4 @@
-"""Distributed identification database (issue 6 item 5) over the EvaluateControl service: farmed to
+"""Distributed identification database over the EvaluateControl service: farmed to
 two worker processes it equals the serial database bit for bit; a worker that vanishes mid-case has
 its case retried elsewhere. The controller's synthetic plant keeps the cases cheap: the farm, not the
 physics, is under test (test_closed_loop farms the real plant)."""

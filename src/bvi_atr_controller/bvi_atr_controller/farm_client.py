@@ -1,4 +1,4 @@
-"""Distributed identification database (issue 6 item 5): farm the design cases out to every
+"""Distributed identification database: farm the design cases out to every
 EvaluateControl worker on the ROS domain, retry a case whose worker vanished, assemble the same
 Database as the serial run_database (Database.assemble orders results by case key).
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from .harmonics import WindowSpec, basis, check_u, coordinate_matrix
 from .safety import SafetyError, SafetyLimits, check_output, feasible_fraction
+from .states import ControlState
 
 
 class ControlError(ValueError):
@@ -77,7 +78,7 @@ class StepResult:
     z_db: np.ndarray  # the output this step received (n_z,), NaN-filled when rejected
     cost: float  # J of the received z at the command it was measured with (NaN when rejected)
     converged: bool
-    state: str  # "controlling", "converged", "halving", "rejected", "fault"
+    state: str  # a states.ControlState
     message: str
     limited: bool = False
     step_halved: bool = False
@@ -176,14 +177,14 @@ class Controller:
         self.step_index += 1
         z, why = check_output(z_db, self.n_z)
         if z is None:
-            return self._result(t_start, z_db=np.full(self.n_z, np.nan), cost=np.nan, state="rejected",
+            return self._result(t_start, z_db=np.full(self.n_z, np.nan), cost=np.nan, state=ControlState.REJECTED,
                                 message=why + "; last command stays in force", rejected=True)
         j_now = cost(z, self.u, self.wz, self.wu)
         ref = self._ref
         if ref is not None and j_now > self.limits.max_cost_increase * ref[2] and self._halvings < self.limits.max_halvings:
             self._halvings += 1
             self.u = ref[0] + 0.5 * (self.u - ref[0])
-            return self._result(t_start, z_db=z, cost=j_now, state="halving", step_halved=True,
+            return self._result(t_start, z_db=z, cost=j_now, state=ControlState.HALVING, step_halved=True,
                                 message=f"J rose from {ref[2]:.6g} to {j_now:.6g} (> {self.limits.max_cost_increase} x): "
                                         f"step halved (halving {self._halvings} of {self.limits.max_halvings})")
         msgs = []
@@ -193,21 +194,22 @@ class Controller:
         self._ref, self._halvings = (self.u.copy(), z, j_now), 0
         t_matrix = np.asarray(self.model.gradient(self.u), dtype=float)
         if t_matrix.shape != (self.n_z, self.n_u) or not np.all(np.isfinite(t_matrix)):
-            return self._result(t_start, z_db=z, cost=j_now, state="fault",
+            return self._result(t_start, z_db=z, cost=j_now, state=ControlState.FAULT,
                                 message=f"gradient model returned shape {t_matrix.shape} or non-finite values; "
                                         "last command stays in force")
         u_law = update(self.u, z, t_matrix, self.wz, self.wu)
         try:
             u_new, lim_msg = self.limit_step(self._feasible_start(self.u), u_law)
         except SafetyError as exc:
-            return self._result(t_start, z_db=z, cost=j_now, state="fault", message=f"{exc}; last command stays in force")
+            return self._result(t_start, z_db=z, cost=j_now, state=ControlState.FAULT, message=f"{exc}; last command stays in force")
         if lim_msg:
             msgs.append(lim_msg)
         du = float(np.linalg.norm(u_new - self.u))
         converged = du < self.du_tol_rad and dj_rel < self.dj_tol_rel
         self.u = u_new
         return self._result(t_start, z_db=z, cost=j_now, converged=bool(converged),
-                            state="converged" if converged else "controlling", message="; ".join(msgs) or "ok",
+                            state=ControlState.CONVERGED if converged else ControlState.CONTROLLING,
+                            message="; ".join(msgs) or "ok",
                             limited=bool(lim_msg), du_norm_rad=du, cost_change_rel=float(dj_rel), gradient=t_matrix)
 
     def reset(self, u0=None, gradient_model=None):

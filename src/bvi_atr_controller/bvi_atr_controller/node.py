@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_ros.wire import fill, message_class, stamp, stamp_s, topic_qos
+from bvi_atr_controller.states import ControlState
 from bvi_ros.runtime import ParameterError, declare, interruptible, node_main, parse_overrides
 
 PARAMETERS = [
@@ -98,7 +99,7 @@ class ControllerNode:
         from .driver import build_plant
         from .farm_client import Farm
         from .identification import identify
-        self._status("identifying", "building the plant (baseline rotor solution, torsion inverse)")
+        self._status(ControlState.IDENTIFYING, "building the plant (baseline rotor solution, torsion inverse)")
         t0 = time.perf_counter()
         from .database import wire_key
         with interruptible():
@@ -117,7 +118,7 @@ class ControllerNode:
                 if (existing.plant_key, existing.model) == (key, self.cfg.model):
                     db = existing
                     self._log(f"identification database: cached {stem} ({len(db)} cases)")
-                    self._status("identifying", f"database cached: {stem.name} ({len(db)} cases)")
+                    self._status(ControlState.IDENTIFYING, f"database cached: {stem.name} ({len(db)} cases)")
             except DatabaseError as exc:
                 self._log(f"cached database not usable ({exc}); farming the missing cases")
         if db is None:
@@ -127,8 +128,8 @@ class ControllerNode:
             def progress(p):
                 line = "identification " + p.line()
                 self._log(line)
-                self._status("identifying", line)
-            self._status("identifying", f"farming {len(cases)} cases to the workers")
+                self._status(ControlState.IDENTIFYING, line)
+            self._status(ControlState.IDENTIFYING, f"farming {len(cases)} cases to the workers")
             db = farm.run(cases, progress, existing=existing, meta={"design": self.cfg.design.to_dict()})
             db.save(stem)
             self._log(f"identification database saved to {stem} ({len(db)} cases, "
@@ -170,7 +171,7 @@ class ControllerNode:
         from .multicyclic import cost
         if self.final_pending:
             j = cost(z, self.controller.u, self.controller.wz, self.controller.wu)
-            self._status("finished", f"final measurement at revolution {msg.revolution}: J {j:.6g}, BVISPL "
+            self._status(ControlState.FINISHED, f"final measurement at revolution {msg.revolution}: J {j:.6g}, BVISPL "
                                      f"{msg.bvispl_db[0]:.2f} dB", z=z, cost=j)
             self._log(f"finished: J {j:.6g}, BVISPL {msg.bvispl_db[0]:.2f} dB at revolution {msg.revolution}")
             self.finished = True
@@ -180,11 +181,11 @@ class ControllerNode:
                   f"BVISPL {msg.bvispl_db[0]:.2f} dB, |du| {result.du_norm_rad:.3g} rad, {result.state}: "
                   f"{result.message}")
         done = result.converged or result.control_step >= self.max_steps
-        self._status(result.state if not done or result.converged else "step_limit", result.message, result)
+        self._status(result.state if not done or result.converged else ControlState.STEP_LIMIT, result.message, result)
         if result.rejected:
             self.rejections += 1
             if self.rejections >= MAX_REJECTIONS:  # a persistent mismatch, not a glitch: stop, name it
-                self._status("fault", f"{self.rejections} measurements in a row rejected: {result.message}")
+                self._status(ControlState.FAULT, f"{self.rejections} measurements in a row rejected: {result.message}")
                 print(f"bvi_atr_controller: {self.rejections} measurements in a row rejected: {result.message}",
                       file=sys.stderr, flush=True)
                 self.exit_code, self.finished = 1, True
@@ -203,13 +204,13 @@ class ControllerNode:
             self.controller = self._identify(spin, stop)
         except Exception as exc:  # the message names the failed case / worker / file
             if not stop.is_set():
-                self._status("fault", f"identification failed: {exc}")
+                self._status(ControlState.FAULT, f"identification failed: {exc}")
                 print(f"bvi_atr_controller: identification failed: {exc}", file=sys.stderr, flush=True)
                 self.exit_code = 1
             executor.remove_node(self.node)
             return
         self.measurements = []  # start the loop on fresh revolutions of the baseline
-        self._status("settling", "database ready; measuring the baseline")
+        self._status(ControlState.SETTLING, "database ready; measuring the baseline")
         while not stop.is_set() and rclpy.ok():
             spin(0.05)
             if not self.finished:

@@ -6,7 +6,6 @@ that `bvi.py` sets for the nodes it starts) the first process solves it under a 
 wait and load it, instead of all solving it at once on the same cores. The key covers the whole case, the model, the
 inflow model and the rotor package's source code.
 """
-import copy
 import fcntl
 import hashlib
 import json
@@ -18,7 +17,6 @@ from pathlib import Path
 from .provenance import package_sources, source_digest
 
 CACHE_ENV = "BVI_BASELINE_CACHE"  # read by response.RotorResponse, set by the launcher
-_NOT_CACHED = ("_systems", "_factored_nodes", "progress")  # LU factors (rebuilt on load), callbacks
 
 
 def core_source_files() -> list:
@@ -37,15 +35,6 @@ def baseline_key(case, model: str, inflow_name: str) -> str:
     blob = json.dumps({"case": case_values(case), "model": model, "inflow": inflow_name, "code": code_hash()},
                       sort_keys=True, default=str)
     return f"baseline-{model}-{inflow_name}-" + hashlib.sha256(blob.encode()).hexdigest()[:20]
-
-
-def _portable(inflow):
-    """A shallow copy without the LU factors and callbacks (the factors are rebuilt in one pass)."""
-    out = copy.copy(inflow)
-    for name in _NOT_CACHED:
-        if hasattr(out, name):
-            setattr(out, name, None)
-    return out
 
 
 def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cache_dir=None, log=print):
@@ -77,7 +66,7 @@ def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cach
                 log(f"baseline: {path} unreadable ({type(exc).__name__}: {exc}): solving again")
         inflow = make_inflow()
         solution = solve(case, model=model, inflow=inflow)
-        inflow = _portable(inflow)
+        inflow = inflow.portable() if hasattr(inflow, "portable") else inflow  # what the model stores of itself
         tmp = path.with_suffix(f".tmp{os.getpid()}")
         with open(tmp, "wb") as fh:
             pickle.dump({"key": key, "solution": solution, "inflow": inflow}, fh, protocol=pickle.HIGHEST_PROTOCOL)

@@ -183,6 +183,13 @@ class FreeWakeInflow(InflowModel):
         return dict(steps=steps, centroid=pan.centroid, normal=pan.normal, v_b=v_b,
                     solver=MorinoSolver(b, c, cw, te_u, te_l))
 
+    def portable(self):
+        """A shallow copy to store (baseline_cache): without the LU factors (factor_systems rebuilds them in
+        one pass, and they are the bulk of the memory) and the progress callback (not picklable)."""
+        out = copy.copy(self)
+        out._systems = out._factored_nodes = out.progress = None
+        return out
+
     def factor_systems(self):
         """Build and LU-factor the blade systems of every instant at the current geometry (also
         after unpickling a state stored without them, baseline_cache)."""
