@@ -126,7 +126,7 @@ def _venv_site_packages() -> Path:
 
 
 def _fix_wheel_cmake_paths() -> int:
-    """The wheels' *Export.cmake files carry the build machine's Python paths (notes: ros2-on-pypi)."""
+    """The wheels' *Export.cmake files carry the build machine's Python paths: rewritten to this venv."""
     include_dir = subprocess.run([str(VENV_PYTHON), "-c",
                                   "import sysconfig; print(sysconfig.get_paths()['include'])"],
                                  capture_output=True, text=True, check=True).stdout.strip()

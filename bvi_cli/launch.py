@@ -96,26 +96,112 @@ def _fmt_s(s: float) -> str:
     return f"{int(s // 60)}:{s % 60:04.1f}" if s >= 60 else f"{s:.1f} s"
 
 
-def launch(args, case_file: Path, quick: bool) -> int:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
+class UsageError(ValueError):
+    """A command-line value the launcher refuses; the message names it (exit status 2, no traceback)."""
 
-    from bvi_ros.runtime import stop_event
+
+def _plan(args, case_file: Path, quick: bool) -> dict:
+    """Check the inputs and fix what this run is: nodes, case, bag, controller overrides, observers."""
+    from bvi_rotor_sim.case import CaseError, load_case
+
     from .recorder import default_bag_dir
     nodes = [n.strip() for n in args.nodes.split(",") if n.strip()]
     unknown = [n for n in nodes if n not in NODES]
     if unknown:
-        print(f"--nodes: unknown {unknown}; allowed {list(NODES)}", file=sys.stderr)
-        return 2
+        raise UsageError(f"--nodes: unknown {unknown}; allowed {list(NODES)}")
     if not case_file.is_file():
-        print(f"case file {case_file} not found", file=sys.stderr)
-        return 2
+        raise UsageError(f"case file {case_file} not found")
     try:
-        from bvi_rotor_sim.case import CaseError, load_case
         case = load_case(case_file)
     except CaseError as exc:
-        print(f"case file rejected: {exc}", file=sys.stderr)
+        raise UsageError(f"case file rejected: {exc}") from None
+    overrides = dict(QUICK_CONTROLLER_OVERRIDES) if quick else {}
+    overrides["plant.model"] = args.model
+    observers = ""
+    if args.observers:
+        observers = str(Path(args.observers).resolve())
+        if not Path(observers).is_file():
+            raise UsageError(f"--observers {args.observers}: no such file")
+        overrides["plant.observers_file"] = observers  # the database hears what the acoustics node hears
+    bag = None
+    if "recorder" in nodes and not args.no_bag:
+        bag = Path(args.bag) if args.bag else default_bag_dir(case.name)
+    return dict(nodes=nodes, case=case, case_file=case_file, quick=quick, bag=bag, overrides=overrides,
+                observers=observers, timeout_s=args.timeout_s or (3600.0 if quick else 6 * 3600.0))
+
+
+def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> None:
+    """The recorder, the workers, the rotor, the acoustics, the controller (and the live view) as
+    child processes, in this order, into `children` {name: Child} (so that a failed start still stops
+    the ones already started)."""
+    nodes, bag, ov_text = plan["nodes"], plan["bag"], json.dumps(plan["overrides"])
+    common = {"case_file": str(plan["case_file"])}
+    if bag is not None:
+        children["recorder"] = Child("recorder", [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag),
+                                                  "--case", plan["case"].name], env, on_line)
+    if "workers" in nodes:
+        for k in range(args.workers):
+            name = f"w{k + 1}"
+            argv = node_command("bvi_atr_controller.worker_node", [PARAMS["workers"]],
+                                {**common, "worker_name": name, "config_overrides": ov_text, "plant": args.plant,
+                                 **({"config_file": args.controller_config} if args.controller_config else {})})
+            children[f"worker {name}"] = Child(f"worker {name}", argv + ["-r", f"__node:=bvi_worker_{name}"],
+                                               env, on_line)
+    if "rotor" in nodes:
+        children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
+                                                        {**common, "model": args.model, "inflow": args.inflow,
+                                                         "wait_for_subscribers": 2 if bag else 1}),
+                                  env, on_line)
+    if "acoustics" in nodes:
+        acoustic = {}
+        if plan["quick"]:
+            acoustic.update(map_n_x=9, map_n_y=7)
+        if args.noise_map_every:
+            acoustic["noise_map_every"] = args.noise_map_every
+        if plan["observers"]:
+            acoustic["observers_file"] = plan["observers"]
+        children["acoustics"] = Child("acoustics", node_command("bvi_acoustics.node", [PARAMS["acoustics"]],
+                                                                acoustic), env, on_line)
+    if "controller" in nodes:
+        ctrl = {**common, "config_overrides": ov_text, "settling_revolutions": args.settling, "plant": args.plant,
+                "min_workers": 1, "use_cached_database": not args.no_cache}
+        if args.max_steps:
+            ctrl["max_steps"] = args.max_steps
+        if args.controller_config:
+            ctrl["config_file"] = args.controller_config
+        children["controller"] = Child("controller", node_command("bvi_atr_controller.node",
+                                                                  [PARAMS["controller"]], ctrl), env, on_line)
+    if args.view:
+        view = [sys.executable, "-m", "bvi_cli.view", "--live"]
+        if not os.environ.get("DISPLAY"):
+            view += ["--save", str((bag.parent / f"{bag.name}_live.rrd") if bag else ROOT / "bvi_live.rrd")]
+        children["view"] = Child("view", view, env, on_line)
+
+
+def _stop_children(children: dict, verbose: bool) -> None:
+    """Every node at once, the recorder last (so that it has the final messages)."""
+    from .processes import stop_all
+    t_stop = time.perf_counter()
+    codes = stop_all([c for n, c in children.items() if n != "recorder"])
+    if "recorder" in children:
+        codes["recorder"] = children["recorder"].stop()
+    for name, code in codes.items():
+        if code not in (0, -2, 130) and verbose:
+            print(f"  [{name}] exit status {code}", flush=True)
+    print(f"stopped all processes in {time.perf_counter() - t_stop:.1f} s", flush=True)
+
+
+def launch(args, case_file: Path, quick: bool) -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from bvi_ros.runtime import ros_init, stop_event
+    try:
+        plan = _plan(args, case_file, quick)
+    except UsageError as exc:
+        print(exc, file=sys.stderr)
         return 2
+    case, bag = plan["case"], plan["bag"]
     env = isolated_env()
     # One baseline solve shared by the rotor node, the controller and the workers (bvi_rotor_sim.baseline_cache);
     # --no-cache: a fresh folder, shared within this run only.
@@ -123,23 +209,9 @@ def launch(args, case_file: Path, quick: bool) -> int:
     env[CACHE_ENV] = (tempfile.mkdtemp(prefix="bvi_baselines_") if args.no_cache
                       else str(ROOT / "cache" / "baselines"))
     t_start = time.perf_counter()
-    bag = None
-    if "recorder" in nodes and not args.no_bag:
-        bag = Path(args.bag) if args.bag else default_bag_dir(case.name)
-    timeout_s = args.timeout_s or (3600.0 if quick else 6 * 3600.0)
-    overrides = dict(QUICK_CONTROLLER_OVERRIDES) if quick else {}
-    overrides["plant.model"] = args.model
-    observers = ""
-    if args.observers:
-        observers = str(Path(args.observers).resolve())
-        if not Path(observers).is_file():
-            print(f"--observers {args.observers}: no such file", file=sys.stderr)
-            return 2
-        overrides["plant.observers_file"] = observers  # the database hears what the acoustics node hears
-    ov_text = json.dumps(overrides)
     print(f"bvi {('demo --quick' if quick else 'run')}: case {case.name} ({case_file}), model {args.model}, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}), "
-          f"nodes {','.join(nodes)}" + (f", bag {bag}" if bag else ""), flush=True)
+          f"nodes {','.join(plan['nodes'])}" + (f", bag {bag}" if bag else ""), flush=True)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                            "FASTDDS_BUILTIN_TRANSPORTS")})
     verbose = args.verbose
@@ -149,70 +221,21 @@ def launch(args, case_file: Path, quick: bool) -> int:
             print(f"  [{name}] {line}", flush=True)
 
     children = {}
-    common = {"case_file": str(case_file)}
     monitor = executor = None
     result = {"outcome": "failed to start", "detail": "", "identification_s": None}
     try:
-        if bag is not None:
-            children["recorder"] = Child("recorder", [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag),
-                                                      "--case", case.name], env, on_line)
-        if "workers" in nodes:
-            for k in range(args.workers):
-                name = f"w{k + 1}"
-                argv = node_command("bvi_atr_controller.worker_node", [PARAMS["workers"]],
-                                    {**common, "worker_name": name, "config_overrides": ov_text, "plant": args.plant,
-                                     **({"config_file": args.controller_config} if args.controller_config else {})})
-                children[f"worker {name}"] = Child(f"worker {name}", argv + ["-r", f"__node:=bvi_worker_{name}"],
-                                                   env, on_line)
-        if "rotor" in nodes:
-            children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
-                                                            {**common, "model": args.model, "inflow": args.inflow,
-                                                             "wait_for_subscribers": 2 if bag else 1}),
-                                  env, on_line)
-        if "acoustics" in nodes:
-            acoustic = {}
-            if quick:
-                acoustic.update(map_n_x=9, map_n_y=7)
-            if args.noise_map_every:
-                acoustic["noise_map_every"] = args.noise_map_every
-            if observers:
-                acoustic["observers_file"] = observers
-            children["acoustics"] = Child("acoustics", node_command("bvi_acoustics.node", [PARAMS["acoustics"]],
-                                                                    acoustic), env, on_line)
-        if "controller" in nodes:
-            ctrl = {**common, "config_overrides": ov_text, "settling_revolutions": args.settling, "plant": args.plant,
-                    "min_workers": 1, "use_cached_database": not args.no_cache}
-            if args.max_steps:
-                ctrl["max_steps"] = args.max_steps
-            if args.controller_config:
-                ctrl["config_file"] = args.controller_config
-            children["controller"] = Child("controller", node_command("bvi_atr_controller.node",
-                                                                      [PARAMS["controller"]], ctrl), env, on_line)
-        if args.view:
-            view = [sys.executable, "-m", "bvi_cli.view", "--live"]
-            if not os.environ.get("DISPLAY"):
-                view += ["--save", str((bag.parent / f"{bag.name}_live.rrd") if bag else ROOT / "bvi_live.rrd")]
-            children["view"] = Child("view", view, env, on_line)
+        _start_children(args, plan, env, on_line, children)
         for name, child in children.items():
             print(f"started {name} (pid {child.pid})", flush=True)
-        from bvi_ros.runtime import ros_init
         ros_init([sys.argv[0]])
         stop = stop_event()
         monitor = Monitor()
         executor = SingleThreadedExecutor()
         executor.add_node(monitor.node)
-        result = _supervise(monitor, executor, children, stop, timeout_s, t_start, args.keep_going,
-                            _step_limit(args, overrides))
+        result = _supervise(monitor, executor, children, stop, plan["timeout_s"], t_start, args.keep_going,
+                            _step_limit(args, plan["overrides"]))
     finally:
-        t_stop = time.perf_counter()
-        from .processes import stop_all
-        codes = stop_all([c for n, c in children.items() if n != "recorder"])
-        if "recorder" in children:  # last, so that it has the final messages
-            codes["recorder"] = children["recorder"].stop()
-        for name, code in codes.items():
-            if code not in (0, -2, 130) and verbose:
-                print(f"  [{name}] exit status {code}", flush=True)
-        print(f"stopped all processes in {time.perf_counter() - t_stop:.1f} s", flush=True)
+        _stop_children(children, verbose)
     if monitor is None:
         return 1
     summary = summarise(monitor, result, time.perf_counter() - t_start, bag)

@@ -138,17 +138,8 @@ def code_version() -> str:
 
 def apply_overrides(d: dict, overrides: dict, where: str, what: str) -> dict:
     """Set dotted keys of a nested mapping; a key that does not exist already is refused."""
-    for dotted, value in overrides.items():
-        node = d
-        *parents, leaf = str(dotted).split(".")
-        for part in parents:
-            if not isinstance(node.get(part), dict):
-                raise StudyConfigError(f"{where}: {what} key {dotted!r}: '{part}' is not a section")
-            node = node[part]
-        if leaf not in node:
-            raise StudyConfigError(f"{where}: {what} key {dotted!r}: no such key")
-        node[leaf] = value
-    return d
+    from bvi_atr_controller.config import apply_dotted
+    return apply_dotted(d, overrides, where, what, error=StudyConfigError)
 
 
 def case_text(cfg: StudyConfig) -> str:

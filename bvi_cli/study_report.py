@@ -33,7 +33,7 @@ REASONS = {
               "drive every >= 7/rev number",
     "structure": "section properties: ours are uniform and tuned only to Table 1's three frequencies (the "
                  "paper's Fig. 2 mass distribution is not tabulated)",
-    "omega": "the paper prints 190.12 rad/s; we use 109.12 rad/s (tip Mach 0.64), see DESIGN.md",
+    "omega": "the paper prints 190.12 rad/s; we use 109.12 rad/s (tip Mach 0.64): 190.12 gives tip Mach 1.1 and a flap frequency below 1/rev",
     "weights": "W_z, W_u (controller.yaml) are not published: the control effort (|u|, tip twist) scales with "
                "W_u; the paper's values are unknown",
     "mic": "controller microphone position: the paper gives none; ours is below the control window's centre "

@@ -265,7 +265,7 @@ def live(save_path=None) -> int:
 
 
 def main(argv) -> int:
-    ap = argparse.ArgumentParser(prog="bvi.py view", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="bvi.py view", description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("bag", nargs="?")
     ap.add_argument("--save", help="write FILE.rrd instead of opening the viewer")
     ap.add_argument("--live", action="store_true", help="stream the running system's topics")

@@ -1,4 +1,4 @@
-"""The layers import downwards only (DESIGN.md principles), read from every import statement in the tree,
+"""The layers import downwards only (docs/ARCHITECTURE.md), read from every import statement in the tree,
 function-level imports included:
 
 - numerical cores import no ROS (rclpy, messages, bvi_ros) and nothing of the system layer (bvi_cli);

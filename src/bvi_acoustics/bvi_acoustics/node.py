@@ -1,7 +1,7 @@
 """bvi_acoustics node: /rotor/surface_pressure (+ latched /rotor/info) -> /acoustics/mic_signals,
-/acoustics/bpf_harmonics every revolution, /acoustics/noise_map every k revolutions.
+/acoustics/bpf_harmonics for every surface-pressure revolution received, /acoustics/noise_map every k.
 
-    python -m bvi_acoustics.node --ros-args --params-file src/bvi_acoustics/config/acoustics.params.yaml
+    python -m bvi_acoustics.node --ros-args --params-file src/bvi_acoustics/config/bvi_acoustics.params.yaml
 A thin adapter over bvi_acoustics.evaluate (microphone_levels, plane_levels), the pipeline the
 controller's identification plant uses too.
 """

@@ -59,6 +59,22 @@ def _get(d, dotted, path, kind=float, lo=None, hi=None):
     return val
 
 
+def apply_dotted(d: dict, overrides: dict, where: str, what: str = "override", error=ConfigError) -> dict:
+    """Set dotted keys ("weights.wu_per_rad2") of a nested mapping in place; a key the mapping does not
+    have is refused (error names where, what and the key), so a typo is not silently ignored."""
+    for dotted, value in (overrides or {}).items():
+        node = d
+        *parents, leaf = str(dotted).split(".")
+        for part in parents:
+            if not isinstance(node.get(part), dict):
+                raise error(f"{where}: {what} key {dotted!r}: '{part}' is not a section")
+            node = node[part]
+        if leaf not in node:
+            raise error(f"{where}: {what} key {dotted!r}: no such key")
+        node[leaf] = value
+    return d
+
+
 def load_config(path=None, overrides: dict = None) -> ControllerConfig:
     """Read and validate the controller YAML; `overrides` are dotted keys, e.g. {"weights.wu_per_rad2": 0}."""
     path = Path(path) if path else DEFAULT_CONFIG
@@ -66,12 +82,11 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
         d = yaml.safe_load(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"controller config {path} not found") from None
-    for key, val in (overrides or {}).items():
-        node = d
-        *head, last = key.split(".")
-        for part in head:
-            node = node.setdefault(part, {})
-        node[last] = val
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError(f"controller config {path}: not a readable YAML file ({type(exc).__name__})") from None
+    if not isinstance(d, dict):
+        raise ConfigError(f"controller config {path}: expected a mapping of sections")
+    apply_dotted(d, overrides, str(path), "config_overrides")
     g = lambda *a, **k: _get(d, *a, path=path, **k)  # noqa: E731
     try:
         window = WindowSpec(g("window.start_deg", lo=0, hi=360), g("window.end_deg", lo=0, hi=360),

@@ -89,12 +89,21 @@ def build_plant(kind: str, cfg, case_path=None, need_inverse: bool = True):
     return plant, plant.key, (plant.inverse if need_inverse else None)
 
 
+def plant_key_of(kind: str, cfg, case_path=None) -> str:
+    """build_plant's key without building the plant or solving anything (what a farm client asks for)."""
+    if kind == "synthetic":
+        from .synthetic import QuadraticPlant
+        return QuadraticPlant(cfg.n_outputs, cfg.window.n_controls).key
+    from .plant import RotorPlant
+    return RotorPlant.from_case_file(case_path, cfg).key
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", help="controller YAML (default config/controller.yaml)")
     ap.add_argument("--plant", choices=("synthetic", "rotor"), default="synthetic")
     ap.add_argument("--case", help="rotor case YAML for --plant rotor")
-    ap.add_argument("--database", help="database path stem (default: the config's)")
+    ap.add_argument("--database", help="database path stem (default: <out>/database)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--steps", type=int, help="max control steps (default: the config's)")
     a = ap.parse_args(argv)

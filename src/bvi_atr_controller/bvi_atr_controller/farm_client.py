@@ -152,7 +152,7 @@ def main(argv=None) -> int:
     from bvi_ros.runtime import ros_init, shutdown, stop_event
 
     from .config import load_config
-    from .driver import build_plant
+    from .driver import build_plant, plant_key_of
     from .database import run_database
     argv = list(sys.argv if argv is None else argv)
     serial = "--serial" in argv
@@ -180,7 +180,7 @@ def main(argv=None) -> int:
     else:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
-        key = wire_key(plant_key(a.plant, cfg, a.case))
+        key = wire_key(plant_key_of(a.plant, cfg, a.case))
         node = rclpy.create_node("bvi_farm_client")
         executor = SingleThreadedExecutor()
         executor.add_node(node)
@@ -198,17 +198,6 @@ def main(argv=None) -> int:
     path = db.save(a.out)
     print(f"database: {len(db)} cases, {time.perf_counter() - t0:.2f} s, saved {path}", flush=True)
     return 0
-
-
-def plant_key(plant: str, cfg, case_file=None) -> str:
-    """The plant's cache key without building the plant (what the workers check requests against)."""
-    if plant == "synthetic":
-        from .synthetic import QuadraticPlant
-        return QuadraticPlant(cfg.n_outputs, cfg.window.n_controls).key
-    from .plant import RotorPlant
-    if hasattr(RotorPlant, "key_for"):
-        return RotorPlant.key_for(case_file, cfg)
-    return RotorPlant.from_case_file(case_file, cfg).key
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 workers), then once per settled command one multicyclic step (Eq. 6) on the controller microphone's
 BPF harmonics 6-17 -> /atr/torque_command (latched) and /atr/status.
 
-    python -m bvi_atr_controller.node --ros-args --params-file src/bvi_atr_controller/config/atr_controller.params.yaml
+    python -m bvi_atr_controller.node --ros-args --params-file src/bvi_atr_controller/config/bvi_atr_controller.params.yaml
 A thin adapter over bvi_atr_controller.{config, driver.build_plant, database, farm_client, identification}.
 """
 import hashlib

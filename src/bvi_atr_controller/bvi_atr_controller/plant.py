@@ -110,11 +110,6 @@ class RotorPlant:
         return cls(load_case(case_path), cfg.model, cfg.window, z_harmonics=cfg.z_harmonics,
                    include_baseline_residual=cfg.include_baseline_residual, **kw)
 
-    @classmethod
-    def key_for(cls, case_path, cfg) -> str:
-        """The plant key of a case file and config without solving anything."""
-        return cls.from_case_file(case_path, cfg).key
-
     @property
     def baseline(self) -> Baseline:
         """Uncontrolled solution, its torsion operator (Eq. 2 linearised about it) and the inverse."""

@@ -62,7 +62,7 @@ def stamp_s(msg) -> float:
 
 
 def _shapes(type_name: str, msg):
-    """Contract shapes of the flat arrays of a message (DESIGN.md wire contract)."""
+    """Contract shapes of the flat arrays of a message (docs/WIRE.md)."""
     if type_name == "BladeState":
         npsi, nr, ntm = msg.n_azimuth, msg.n_radial, msg.n_torsion_modes
         return {"cn_m2": (npsi, nr), "torsion_rad": (npsi, nr), "flap_m": (npsi, nr),
@@ -106,7 +106,7 @@ def arrays(msg) -> dict:
     return out
 
 
-# --- the wire contract's topics and QoS (DESIGN.md table) ---
+# --- the wire contract's topics and QoS (docs/WIRE.md) ---
 TOPICS = {
     "/rotor/info": ("bvi_msgs/msg/RotorInfo", "latched"),
     "/rotor/blade_state": ("bvi_msgs/msg/BladeState", "stream"),

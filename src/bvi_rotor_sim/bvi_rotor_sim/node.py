@@ -1,7 +1,7 @@
 """bvi_rotor_sim node: /rotor/info (latched); per revolution /rotor/blade_state, /rotor/surface_pressure
 and /clock (simulated time); /atr/torque_command applied from the next revolution on.
 
-    python -m bvi_rotor_sim.node --ros-args --params-file src/bvi_rotor_sim/config/rotor_sim.params.yaml
+    python -m bvi_rotor_sim.node --ros-args --params-file src/bvi_rotor_sim/config/bvi_rotor_sim.params.yaml
 A thin adapter over bvi_rotor_sim.case.load_case and bvi_rotor_sim.response.RotorResponse.
 Choice: the solver returns the periodic (steady) response to a torque law, so the node solves once per
 new command (warm start from the baseline) and publishes that periodic revolution as /rotor/blade_state

@@ -1,4 +1,4 @@
-# HART II-like 40 % Bo105 model rotor: the paper's Section 4 default case (DESIGN.md table).
+# HART II-like 40 % Bo105 model rotor: the paper's Section 4 default case.
 # SI units; angles in degrees where the key says _deg.
 case_name: hart2_default
 rotor:
