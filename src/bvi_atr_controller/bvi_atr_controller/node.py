@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_ros.wire import fill, message_class, stamp, stamp_s, topic_qos
+from bvi_atr_controller.loop import ClosedLoop, Revolution
 from bvi_atr_controller.states import ControlState
 from bvi_ros.runtime import ParameterError, declare, interruptible, node_main, parse_overrides
 
@@ -65,14 +66,10 @@ class ControllerNode:
         self.node.create_subscription(T("RotorInfo"), "/rotor/info", self._on_info, topic_qos("/rotor/info"))
         self.info = None
         self.measurements = []
-        self.in_force = 0  # control step of the command in force (0: no command, the baseline)
-        self.first_revolution = None
         self.controller = None
-        self.finished = False
-        self.final_pending = False
+        self.loop = None  # the ClosedLoop, once the gradient is identified
         self.sim_time_s = 0.0
         self.exit_code = 0
-        self.rejections = 0  # consecutive rejected measurements
 
     def _on_info(self, msg):
         self.info = msg
@@ -85,7 +82,7 @@ class ControllerNode:
         if result is not None:
             fill(msg, result)
         else:
-            fill(msg, control_step=self.in_force, u_rad=np.zeros(8) if self.controller is None else self.controller.u,
+            fill(msg, control_step=self.loop.in_force if self.loop else 0, u_rad=np.zeros(8) if self.controller is None else self.controller.u,
                  z_db=np.full(12, np.nan) if z is None else z, cost=cost)
         msg.state, msg.message = state, message or msg.message
         self.pub_status.publish(stamp(msg, self.sim_time_s))
@@ -147,52 +144,30 @@ class ControllerNode:
              actuator_radius_m=np.asarray(self.info.actuator_radius_m) if self.info else np.zeros(2),
              u_rad=result.u_rad, limited=result.limited, note=result.message[:500])
         self.pub_cmd.publish(stamp(msg, self.sim_time_s))
-        self.in_force, self.first_revolution = result.control_step, None
-
-    def _measure(self):
-        """z from the first settled revolution under the command in force, else None."""
-        from bvi_acoustics.spectra import controller_outputs
-        msgs, self.measurements = self.measurements, []
-        for msg in msgs:
-            self.sim_time_s = max(self.sim_time_s, stamp_s(msg))
-            if msg.control_step != self.in_force:
-                continue
-            if self.first_revolution is None:
-                self.first_revolution = msg.revolution
-            if msg.revolution >= self.first_revolution + self.p["settling_revolutions"]:
-                spl = np.asarray(msg.spl_db).reshape(len(msg.names), len(msg.harmonics))
-                return controller_outputs(spl[0], np.asarray(msg.harmonics), self.cfg.z_harmonics), msg
-        return None, None
 
     def _control_step(self):
-        z, msg = self._measure()
+        """Hand the received revolutions to the loop in order, up to the first settled one (the loop acts
+        once per settled measurement; the rest of the batch is dropped); publish what the loop decides."""
+        msgs, self.measurements = self.measurements, []
+        z = rev = None
+        for msg in msgs:
+            self.sim_time_s = max(self.sim_time_s, stamp_s(msg))
+            spl = np.asarray(msg.spl_db).reshape(len(msg.names), len(msg.harmonics))
+            z, rev = self.loop.settled([Revolution(msg.control_step, msg.revolution, np.asarray(msg.harmonics),
+                                                   spl[0], float(msg.bvispl_db[0]))])
+            if z is not None:
+                break
         if z is None:
             return
-        from .multicyclic import cost
-        if self.final_pending:
-            j = cost(z, self.controller.u, self.controller.wz, self.controller.wu)
-            self._status(ControlState.FINISHED, f"final measurement at revolution {msg.revolution}: J {j:.6g}, BVISPL "
-                                     f"{msg.bvispl_db[0]:.2f} dB", z=z, cost=j)
-            self._log(f"finished: J {j:.6g}, BVISPL {msg.bvispl_db[0]:.2f} dB at revolution {msg.revolution}")
-            self.finished = True
-            return
-        result = self.controller.step(z)
-        self._log(f"control step {result.control_step} at revolution {msg.revolution}: J {result.cost:.6g}, "
-                  f"BVISPL {msg.bvispl_db[0]:.2f} dB, |du| {result.du_norm_rad:.3g} rad, {result.state}: "
-                  f"{result.message}")
-        done = result.converged or result.control_step >= self.max_steps
-        self._status(result.state if not done or result.converged else ControlState.STEP_LIMIT, result.message, result)
-        if result.rejected:
-            self.rejections += 1
-            if self.rejections >= MAX_REJECTIONS:  # a persistent mismatch, not a glitch: stop, name it
-                self._status(ControlState.FAULT, f"{self.rejections} measurements in a row rejected: {result.message}")
-                print(f"bvi_atr_controller: {self.rejections} measurements in a row rejected: {result.message}",
-                      file=sys.stderr, flush=True)
-                self.exit_code, self.finished = 1, True
-            return
-        self.rejections = 0
-        self._command(result)
-        self.final_pending = done
+        for event in self.loop.on_measurement(z, rev):
+            if event.log:
+                self._log(event.log)
+            self._status(event.state, event.message, event.result, z=event.z_db, cost=event.cost)
+            if event.command:
+                self._command(event.result)
+            if event.state == ControlState.FAULT:
+                print(f"bvi_atr_controller: {event.message}", file=sys.stderr, flush=True)
+                self.exit_code = 1
 
     def run(self, stop):
         import rclpy
@@ -202,6 +177,8 @@ class ControllerNode:
         spin = lambda s: executor.spin_once(timeout_sec=s)
         try:
             self.controller = self._identify(spin, stop)
+            self.loop = ClosedLoop(self.controller, self.cfg.z_harmonics, self.p["settling_revolutions"],
+                                   self.max_steps)
         except Exception as exc:  # the message names the failed case / worker / file
             if not stop.is_set():
                 self._status(ControlState.FAULT, f"identification failed: {exc}")
@@ -213,15 +190,12 @@ class ControllerNode:
         self._status(ControlState.SETTLING, "database ready; measuring the baseline")
         while not stop.is_set() and rclpy.ok():
             spin(0.05)
-            if not self.finished:
+            if self.loop is not None and not self.loop.finished:
                 self._control_step()
         executor.remove_node(self.node)
 
     def destroy_node(self):
         self.node.destroy_node()
-
-
-MAX_REJECTIONS = 5  # consecutive rejected measurements (NaN, wrong length) before the controller faults
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,97 @@
+"""The closed loop's schedule around Controller.step (paper Sec. 3.3 step ii): which revolution is a
+measurement, when the loop has finished, when it faults. The controller node only wires it to topics.
+
+- A measurement is the first revolution that has settled under the command in force: its control step
+  is the one in force and at least `settling_revolutions` revolutions of it came before.
+- Each measurement gives one Eq. (6) step, whose command is sent; the step that converges, or the last
+  one allowed (max_steps), is measured once more under its own command (FINISHED), so the result is the
+  settled rotor under the final command.
+- A rejected measurement keeps the command in force; `max_rejections` in a row fault the loop.
+"""
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .multicyclic import cost
+from .states import ControlState
+
+MAX_REJECTIONS = 5  # consecutive rejected measurements (NaN, wrong length) before the controller faults
+
+
+@dataclass
+class Revolution:
+    """What the loop reads of one BpfHarmonics message."""
+
+    control_step: int
+    revolution: int
+    harmonics: np.ndarray  # (N_h,)
+    spl_db: np.ndarray  # (N_h,) at the controller microphone
+    bvispl_db: float  # at the controller microphone (for the log)
+
+
+@dataclass
+class LoopEvent:
+    """One status to publish; `result` is the StepResult of a step taken; `command`: send it."""
+
+    state: ControlState
+    message: str
+    result: object = None
+    z_db: Optional[np.ndarray] = None
+    cost: float = np.nan
+    command: bool = False
+    log: str = ""
+
+
+class ClosedLoop:
+    def __init__(self, controller, z_harmonics, settling_revolutions: int, max_steps: int,
+                 max_rejections: int = MAX_REJECTIONS):
+        self.controller, self.z_harmonics = controller, tuple(z_harmonics)
+        self.settling_revolutions, self.max_steps, self.max_rejections = settling_revolutions, max_steps, max_rejections
+        self.in_force = 0  # control step of the command in force (0: no command, the baseline)
+        self.first_revolution = None  # first revolution seen under the command in force
+        self.final_pending = False  # the last command was sent: its measurement ends the loop
+        self.finished = False
+        self.faulted = False
+        self.rejections = 0
+
+    def settled(self, revolutions):
+        """(z, revolution) of the first settled measurement among `revolutions` (in arrival order), else
+        (None, None); revolutions after it are not looked at (the next command changes what is settled)."""
+        from bvi_acoustics.spectra import controller_outputs
+        for rev in revolutions:
+            if rev.control_step != self.in_force:
+                continue
+            if self.first_revolution is None:
+                self.first_revolution = rev.revolution
+            if rev.revolution >= self.first_revolution + self.settling_revolutions:
+                return controller_outputs(rev.spl_db, rev.harmonics, self.z_harmonics), rev
+        return None, None
+
+    def on_measurement(self, z, rev: Revolution) -> list:
+        """The events of one settled measurement z (dB) of revolution `rev`."""
+        ctrl = self.controller
+        if self.final_pending:
+            j = cost(z, ctrl.u, ctrl.wz, ctrl.wu)
+            self.finished = True
+            return [LoopEvent(ControlState.FINISHED, f"final measurement at revolution {rev.revolution}: J {j:.6g}, "
+                                                     f"BVISPL {rev.bvispl_db:.2f} dB", z_db=z, cost=j,
+                              log=f"finished: J {j:.6g}, BVISPL {rev.bvispl_db:.2f} dB at revolution {rev.revolution}")]
+        result = ctrl.step(z)
+        done = result.converged or result.control_step >= self.max_steps
+        log = (f"control step {result.control_step} at revolution {rev.revolution}: J {result.cost:.6g}, "
+               f"BVISPL {rev.bvispl_db:.2f} dB, |du| {result.du_norm_rad:.3g} rad, {result.state}: {result.message}")
+        state = result.state if not done or result.converged else ControlState.STEP_LIMIT
+        events = [LoopEvent(state, result.message, result=result, log=log)]
+        if result.rejected:
+            self.rejections += 1
+            if self.rejections >= self.max_rejections:  # a persistent mismatch, not a glitch: stop, name it
+                self.finished = self.faulted = True
+                events.append(LoopEvent(ControlState.FAULT, f"{self.rejections} measurements in a row rejected: "
+                                                            f"{result.message}"))
+            return events
+        self.rejections = 0
+        events[0].command = True
+        self.in_force, self.first_revolution = result.control_step, None
+        self.final_pending = done
+        return events
