@@ -58,7 +58,8 @@ class AeroelasticBlade:
         self.air_dot_rot = np.einsum("ikl,irl->irk", rt, vdot)
 
     def pitch(self, controls, psi, points):
-        """Rigid pitch theta(psi, r) = theta_0 + twist(r) + theta_1c cos psi + theta_1s sin psi and its rates."""
+        """Rigid pitch theta(psi, r) = theta_0 + twist(r) + theta_1c cos psi + theta_1s sin psi (+ the case's
+        HHC root pitch A cos(n psi - phase), when A > 0) and its rates."""
         th0, th1c, th1s = controls
         psi = np.asarray(psi)[:, None]
         om = self.omega
@@ -67,6 +68,9 @@ class AeroelasticBlade:
         theta = th0 + th1c * c + th1s * s + tw[None, :]
         theta_d = om * (-th1c * s + th1s * c) + 0.0 * tw[None, :]
         theta_dd = -om * om * (th1c * c + th1s * s) + 0.0 * tw[None, :]
+        if self.case.hhc_amplitude_deg > 0.0:  # exactly the trim pitch without it
+            h, h_d, h_dd = self.case.hhc_pitch_rad(psi, om)
+            theta, theta_d, theta_dd = theta + h, theta_d + h_d, theta_dd + h_dd
         return theta, theta_d, theta_dd
 
     def evaluate(self, q, qd, qdd, controls, gen_moment=None, it=None, full=False, psi_rad=None):

@@ -71,6 +71,15 @@ _SPEC = [
     ("bem.coupling_tolerance", "bem_coupling_tolerance", "float", 1e-6, 0.2),
     ("bem.wake_iterations_per_pass", "bem_wake_iterations_per_pass", "int", 1, 100),
 ]
+# Optional keys: (yaml path, field, kind, lower, upper, default when the file has no such key).
+_OPTIONAL = [
+    # Higher-harmonic root pitch (HHC) added to the trim controls: theta_HHC = A cos(n psi - phase), the
+    # convention of the HART II test (3/rev, 0.8 deg; phase 300 deg "minimum noise", 180 deg "minimum
+    # vibration"). Choice: A = 0 by default, the uncontrolled baseline.
+    ("hhc.harmonic", "hhc_harmonic", "int", 1, 20, 3),
+    ("hhc.amplitude_deg", "hhc_amplitude_deg", "float", 0.0, 5.0, 0.0),
+    ("hhc.phase_deg", "hhc_phase_deg", "float", 0.0, 360.0, 0.0),
+]
 
 
 @dataclass(frozen=True)
@@ -126,6 +135,9 @@ class RotorCase:
     bem_vortex_core_radius_m: float
     bem_coupling_tolerance: float  # replaces inflow_tolerance when the inflow is the free-wake BEM
     bem_wake_iterations_per_pass: int  # wake relaxations per coupling pass from an existing wake
+    hhc_harmonic: int = 3
+    hhc_amplitude_deg: float = 0.0
+    hhc_phase_deg: float = 0.0
     source: str = "<memory>"
 
     def replace(self, **changes) -> "RotorCase":
@@ -177,6 +189,13 @@ class RotorCase:
     @property
     def solidity(self) -> float:
         return self.n_blades * self.chord_m / (np.pi * self.radius_m)
+
+    def hhc_pitch_rad(self, psi_rad, omega_rad_s):
+        """(theta, dtheta/dt, d2theta/dt2) of the HHC root pitch A cos(n psi - phase) at azimuths psi_rad."""
+        a, n = np.deg2rad(self.hhc_amplitude_deg), self.hhc_harmonic
+        arg = n * np.asarray(psi_rad) - np.deg2rad(self.hhc_phase_deg)
+        w = n * omega_rad_s
+        return a * np.cos(arg), -a * w * np.sin(arg), -a * w * w * np.cos(arg)
 
     @property
     def initial_controls_rad(self) -> np.ndarray:
@@ -251,11 +270,17 @@ def _check_consistency(case, source):
 def case_from_dict(data: dict, source: str = "<dict>") -> RotorCase:
     if not isinstance(data, dict):
         raise CaseError(f"{source}: expected a mapping at the top level")
-    known = {p for p, *_ in _SPEC}
+    known = {p for p, *_ in _SPEC} | {p for p, *_ in _OPTIONAL}
     _reject_unknown(data, "", known, source)
     values = {}
     for path, field, kind, lo, hi in _SPEC:
         values[field] = _check_value(_get(data, path, source), path, kind, lo, hi, source)
+    for path, field, kind, lo, hi, default in _OPTIONAL:
+        try:
+            raw = _get(data, path, source)
+        except CaseError:
+            raw = default
+        values[field] = _check_value(raw, path, kind, lo, hi, source)
     case = RotorCase(**values, source=str(source))
     _check_consistency(case, source)
     return case

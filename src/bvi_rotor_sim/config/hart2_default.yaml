@@ -64,3 +64,7 @@ bem:
   vortex_core_radius_m: 0.0121    # choice: 10 % chord Rankine core
   coupling_tolerance: 2.0e-2      # solver.inflow_tolerance for the free-wake inflow: RMS change of the free-wake inflow between coupled passes; the discrete tip vortices passing the blades keep it at ~1e-2 (measured 0.0198 after 6 passes, coarse), 1e-4 is for the smooth momentum/Drees models
   wake_iterations_per_pass: 3     # wake relaxations per coupling pass once a wake exists; the pass loop ends when wake (its own tolerance), blade response and trim have all converged
+hhc:                              # higher-harmonic root pitch added to the trim controls: amplitude cos(harmonic psi - phase)
+  harmonic: 3                     # per rev (HART II: 3/rev)
+  amplitude_deg: 0.0              # 0 = off (the baseline); HART II: 0.8
+  phase_deg: 0.0                  # HART II: 300 (minimum noise), 180 (minimum vibration)
