@@ -7,7 +7,7 @@ from .bootstrap import ROOT
 
 # command -> (module, function, one-line help); modules are imported only when used.
 COMMANDS = {
-    "bootstrap": ("bvi_cli.commands", "_bootstrap_done", "set up .venv and colcon-build the packages in src/, then exit"),
+    "bootstrap": ("bvi_cli.commands", "_bootstrap_done", "set up .venv, colcon-build the packages in src/, exit"),
     "test": ("bvi_cli.commands", "run_tests", "run the whole test suite (what .ci/run calls)"),
     "demo": ("bvi_cli.launch", "demo_main", "closed-loop default case, all nodes, recorded to a bag"),
     "run": ("bvi_cli.launch", "run_main", "run the system on any case: run --config FILE"),

@@ -149,9 +149,6 @@ class AcousticsNode:
                         self.process(msg)
         executor.remove_node(self.node)
 
-    def destroy_node(self):
-        self.node.destroy_node()
-
 
 def main(argv=None) -> int:
     return node_main(AcousticsNode, "bvi_acoustics", argv)

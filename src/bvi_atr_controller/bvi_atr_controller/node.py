@@ -194,9 +194,6 @@ class ControllerNode:
                 self._control_step()
         executor.remove_node(self.node)
 
-    def destroy_node(self):
-        self.node.destroy_node()
-
 
 def main(argv=None) -> int:
     return node_main(ControllerNode, "bvi_atr_controller", argv)

@@ -81,9 +81,6 @@ class WorkerNode:
         print(f"worker {self.name}: case {request.case_index} in {response.compute_s:.2f} s", flush=True)
         return response
 
-    def destroy_node(self):
-        self.node.destroy_node()
-
     def run(self, stop):
         from bvi_ros.runtime import spin_until
         spin_until(self.node, stop)

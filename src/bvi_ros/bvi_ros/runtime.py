@@ -57,9 +57,10 @@ def spin_until(node, stop: threading.Event, done=lambda: False, period_s: float 
 
 
 def shutdown(node=None):
+    """Destroy `node` (an rclpy node, or a node class holding one as `.node`) and shut rclpy down."""
     import rclpy
     if node is not None:
-        node.destroy_node()
+        getattr(node, "node", node).destroy_node()
     if rclpy.ok():
         rclpy.shutdown()
 

@@ -187,9 +187,6 @@ class RotorSimNode:
                 spin(max(0.0, min(0.05, end - time.monotonic())))
         executor.remove_node(self.node)
 
-    def destroy_node(self):
-        self.node.destroy_node()
-
 
 def main(argv=None) -> int:
     return node_main(RotorSimNode, "bvi_rotor_sim", argv)
