@@ -89,7 +89,7 @@ def test_controller_overrides_applied_and_unknown_key_refused(tmp_path):
 @pytest.mark.ros
 def test_report_from_synthetic_bags(tmp_path):
     """Every figure and table of the report from bags alone; the numbers are the ones put into the bags."""
-    pytest.importorskip("rclpy")
+    import rclpy  # noqa: F401  required: the bags are written and read with rclpy's CDR serialisation
     from bvi_cli.study_report import write_report
     from bvi_cli.study import controller_yaml
     from tests.study.synthetic_bag import write_linear_database, write_stage_bag
