@@ -32,21 +32,25 @@ def test_all_direct_equals_textbook_sum():
 
 def test_multipole_error_falls_as_distance_cubed():
     """One flat cluster of parallelogram rings always taken as far field: the dipole + quadrupole + octupole
-    expansion leaves an error falling as (size/d)^3 (dipole + quadrupole: (size/d)^2)."""
+    expansion leaves an error falling as (size/d)^3 (dipole + quadrupole: (size/d)^2). The reference is the
+    float64 textbook sum: the float32 direct sum cancels ~d/size-fold at these distances and its round-off
+    (measured 2e-4 relative at d = 4 and 8 on an AVX-512 machine) would floor the truncation error. The fit
+    takes d = 2-8 (size/d <= 0.25), where the expansion is asymptotic."""
     j, s = np.meshgrid(np.arange(5), np.arange(5), indexing="ij")
     m = np.stack([0.1 * j + 0.03 * s, 0.1 * s, 0.0 * j], -1)
     g = np.random.default_rng(1).normal(size=(4, 4))
-    exact = LatticeTree([(m, g)], 0.0, block=(4, 4), far_ratio=0.0)
+    a, b, gg = lattice_segments(m, g)
     multipole = LatticeTree([(m, g)], 0.0, block=(4, 4), far_ratio=1e-6)
     d = np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
-    dist = np.array([1.0, 2.0, 4.0, 8.0])
+    dist = np.array([2.0, 4.0, 8.0])
     err = []
     for r in dist:
         t = (m.reshape(-1, 3).mean(0) + r * d)[None]
-        ref = exact.velocity(t)
+        ref = induced_velocity_textbook(t, a, b, gg, 0.0)
         err.append(np.linalg.norm(multipole.velocity(t) - ref) / np.linalg.norm(ref))
     slope = np.polyfit(np.log(dist), np.log(err), 1)[0]
     assert -3.3 < slope < -2.7, (slope, err)
+    assert err[0] < 5e-3, err  # (size/d)^3 with size ~0.25 at d = 2: a few 1e-3
 
 
 def test_tree_error_small_and_falling_with_ratio():
