@@ -35,14 +35,15 @@ def test_multipole_error_falls_as_distance_cubed():
     expansion leaves an error falling as (size/d)^3 (dipole + quadrupole: (size/d)^2). The reference is the
     float64 textbook sum: the float32 direct sum cancels ~d/size-fold at these distances and its round-off
     (measured 2e-4 relative at d = 4 and 8 on an AVX-512 machine) would floor the truncation error. The fit
-    takes d = 2-8 (size/d <= 0.25), where the expansion is asymptotic."""
+    takes d = 4-16 (size/d <= 1/8), where the expansion is asymptotic (local slopes measured -3.36, -3.20,
+    -3.04 from d = 2 to 16)."""
     j, s = np.meshgrid(np.arange(5), np.arange(5), indexing="ij")
     m = np.stack([0.1 * j + 0.03 * s, 0.1 * s, 0.0 * j], -1)
     g = np.random.default_rng(1).normal(size=(4, 4))
     a, b, gg = lattice_segments(m, g)
     multipole = LatticeTree([(m, g)], 0.0, block=(4, 4), far_ratio=1e-6)
     d = np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
-    dist = np.array([2.0, 4.0, 8.0])
+    dist = np.array([4.0, 8.0, 16.0])
     err = []
     for r in dist:
         t = (m.reshape(-1, 3).mean(0) + r * d)[None]
@@ -50,7 +51,7 @@ def test_multipole_error_falls_as_distance_cubed():
         err.append(np.linalg.norm(multipole.velocity(t) - ref) / np.linalg.norm(ref))
     slope = np.polyfit(np.log(dist), np.log(err), 1)[0]
     assert -3.3 < slope < -2.7, (slope, err)
-    assert err[0] < 5e-3, err  # (size/d)^3 with size ~0.25 at d = 2: a few 1e-3
+    assert 1e-5 < err[0] < 1e-3, err  # measured 2.3e-4 at d = 4
 
 
 def test_tree_error_small_and_falling_with_ratio():
