@@ -46,8 +46,9 @@ def test_wake_contracts_and_descends_as_landgrebe(hover):
 
 @pytest.mark.slow
 def test_induced_power_factor_vs_momentum(hover):
-    """Issue: P_i = kappa T^1.5 / sqrt(2 rho A) with kappa in 1.10-1.20 (Leishman, Ch. 3); measured 1.147
-    at T = 2149 N (C_T = 0.0030; simple blade-element momentum theory with kappa 1.15 gives ~2160 N)."""
+    """P_i = kappa T^1.5 / sqrt(2 rho A) with kappa in 1.10-1.20 (Leishman, Ch. 3); measured 1.147 at
+    T = 2149 N (C_T = 0.0030). Simple blade-element momentum theory with kappa 1.15 gives about 2160 N at
+    the same collective: the thrust within 5 % of it."""
     kappa, thrust_n = hover[3]
-    assert thrust_n > 0
+    assert 0.95 * 2160.0 < thrust_n < 1.05 * 2160.0
     assert 1.10 <= kappa <= 1.20
