@@ -123,7 +123,7 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
             "last_command_step": watcher.last_command_step()}
 
 
-def main(argv) -> int:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="bvi.py study", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="coarse case, small identification (CI, < 10 min)")
     ap.add_argument("--config", help="study YAML (default config/study.yaml, --quick: config/study_quick.yaml)")
@@ -134,7 +134,80 @@ def main(argv) -> int:
                     help="keep finished stages with the same stage settings even if the cores' code changed since "
                          "(the report lists each stage's code version)")
     ap.add_argument("--report-only", action="store_true", help="no stage runs: analyse existing bags, write the report")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def _prepare(cfg, a, ctrl_text: str, run_case_text: str):
+    """The report folder and the stages' inputs written under the bag root: (out, controller_file)."""
+    if a.out:
+        out = Path(a.out).resolve()
+        cfg.bag_root = out / "bags"
+    else:
+        out = (cfg.bag_root / "report") if a.quick else ROOT / "report"
+    cfg.bag_root.mkdir(parents=True, exist_ok=True)
+    controller_file = cfg.bag_root / "controller.yaml"
+    controller_file.write_text(ctrl_text)
+    if cfg.case_overrides:  # the stages run this generated case (the report names both files)
+        cfg.source_case = cfg.case
+        cfg.case = cfg.bag_root / f"case_{cfg.source_case.stem}.yaml"
+        cfg.case.write_text(run_case_text)
+    return out, controller_file
+
+
+def _kept(a, stage, stamp, digest: str, case_rel: str):
+    """Why a stage's recorded result is kept (None: run it): report only, inputs unchanged, or
+    --reuse-finished with the same stage settings and case."""
+    finished = bool(stamp) and stamp.get("outcome") == "finished" and stage.name not in a.stage
+    same = finished and (stamp.get("hash") == digest or (
+        a.reuse_finished and stamp.get("stage") == stage.__dict__ and stamp.get("case") == case_rel))
+    if a.report_only:
+        return "report only"
+    if same:
+        return "inputs unchanged" if stamp.get("hash") == digest else "--reuse-finished: code changed since"
+    return None
+
+
+def _watcher():
+    """The study's monitor node on a ROS domain of its own: (watcher, environment of the launches)."""
+    import os
+
+    from .study_ros import Watcher, study_domain_id
+    domain = study_domain_id()
+    env = isolated_env(domain_id=domain)
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                           "FASTDDS_BUILTIN_TRANSPORTS")})
+    _log(f"ROS_DOMAIN_ID={domain}")
+    return Watcher(), env
+
+
+def _run_and_stamp(cfg, stage, bag, controller_file, watcher, env, info: dict):
+    """Run one stage and write its stamp into its bag; (stamp, interrupted). info: hash, code_version, case."""
+    if bag.exists():
+        shutil.rmtree(bag)  # our own stage folder under the bag root: recomputed
+    watcher.harmonics.clear(), watcher.maps.clear(), watcher.commands.clear()
+    _log(f"stage {stage.name}: start ({stage.kind}, rotor model {stage.model}"
+         + (f", identification on {stage.identification_model}" if stage.kind == "closed_loop" else "") + ")")
+    t0 = time.perf_counter()
+    try:
+        result = run_stage(cfg, stage, bag, controller_file, watcher, env)
+    except SystemExit as exc:  # SIGTERM: the launches are stopped; report what the other stages have
+        _log(f"stage {stage.name}: interrupted ({exc}) after {time.perf_counter() - t0:.0f} s")
+        stamp = {"outcome": f"interrupted after {time.perf_counter() - t0:.0f} s", "wall_s": time.perf_counter() - t0,
+                 "stage": stage.__dict__, "hash": info["hash"], "code_version": info["code_version"], "commands": []}
+        if bag.is_dir():
+            (bag / STAMP).write_text(json.dumps(stamp, indent=1, default=str))
+        return stamp, True
+    result.update(hash=info["hash"], stage=stage.__dict__, wall_s=time.perf_counter() - t0,
+                  code_version=info["code_version"],
+                  finished_utc=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()), case=info["case"])
+    if bag.is_dir():
+        (bag / STAMP).write_text(json.dumps(result, indent=1, default=str))
+    _log(f"stage {stage.name}: {result['outcome']} in {result['wall_s']:.0f} s")
+    return result, False
+
+
+def main(argv) -> int:
+    a = _parser().parse_args(argv)
     import signal
 
     def _terminate(signum, frame):  # SIGTERM: unwind so that every launch is stopped (finally blocks)
@@ -149,18 +222,7 @@ def main(argv) -> int:
     except StudyConfigError as exc:
         print(f"study: {exc}", file=sys.stderr)
         return 2
-    if a.out:
-        out = Path(a.out).resolve()
-        cfg.bag_root = out / "bags"
-    else:
-        out = (cfg.bag_root / "report") if a.quick else ROOT / "report"
-    cfg.bag_root.mkdir(parents=True, exist_ok=True)
-    controller_file = cfg.bag_root / "controller.yaml"
-    controller_file.write_text(ctrl_text)
-    if cfg.case_overrides:  # the stages run this generated case (the report names both files)
-        cfg.source_case = cfg.case
-        cfg.case = cfg.bag_root / f"case_{cfg.source_case.stem}.yaml"
-        cfg.case.write_text(run_case_text)
+    out, controller_file = _prepare(cfg, a, ctrl_text, run_case_text)
     code = code_version()
     _log(f"config {_rel(cfg.path)}, case {_rel(cfg.case)}, bags {cfg.bag_root}, report {out}, code version {code}")
     t_study = time.perf_counter()
@@ -172,13 +234,9 @@ def main(argv) -> int:
             bag = cfg.bag_root / stage.name
             digest = stage_hash(cfg, stage, ctrl_text, code, run_case_text)
             stamp = read_stamp(bag)
-            finished = bool(stamp) and stamp.get("outcome") == "finished" and stage.name not in a.stage
-            same = finished and (stamp.get("hash") == digest or (
-                a.reuse_finished and stamp.get("stage") == stage.__dict__ and stamp.get("case") == case_rel))
-            if a.report_only or same:
+            why = _kept(a, stage, stamp, digest, case_rel)
+            if why:
                 if stamp:
-                    why = "report only" if a.report_only else ("inputs unchanged" if stamp.get("hash") == digest
-                                                                else "--reuse-finished: code changed since")
                     _log(f"stage {stage.name}: kept ({why}; recorded {stamp.get('finished_utc')}, "
                          f"{stamp.get('wall_s', 0):.0f} s)")
                     stamps[stage.name] = stamp
@@ -186,40 +244,14 @@ def main(argv) -> int:
                     _log(f"stage {stage.name}: no bag yet (report only)")
                 continue
             if watcher is None:
-                from .study_ros import Watcher, study_domain_id
-                domain = study_domain_id()
-                env = isolated_env(domain_id=domain)
-                import os
-                os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
-                                                       "FASTDDS_BUILTIN_TRANSPORTS")})
-                watcher = Watcher()
-                _log(f"ROS_DOMAIN_ID={domain}")
-            if bag.exists():
-                shutil.rmtree(bag)  # our own stage folder under the bag root: recomputed
-            watcher.harmonics.clear(), watcher.maps.clear(), watcher.commands.clear()
-            _log(f"stage {stage.name}: start ({stage.kind}, rotor model {stage.model}"
-                 + (f", identification on {stage.identification_model}" if stage.kind == "closed_loop" else "") + ")")
-            t0 = time.perf_counter()
-            try:
-                result = run_stage(cfg, stage, bag, controller_file, watcher, env)
-            except SystemExit as exc:  # SIGTERM: the launches are stopped; report what the other stages have
-                _log(f"stage {stage.name}: interrupted ({exc}) after {time.perf_counter() - t0:.0f} s")
-                stamps[stage.name] = {"outcome": f"interrupted after {time.perf_counter() - t0:.0f} s",
-                                      "wall_s": time.perf_counter() - t0, "stage": stage.__dict__, "hash": digest,
-                                      "code_version": code, "commands": []}
-                if bag.is_dir():
-                    (bag / STAMP).write_text(json.dumps(stamps[stage.name], indent=1, default=str))
-                failed.append(stage.name)
-                break
-            result.update(hash=digest, stage=stage.__dict__, wall_s=time.perf_counter() - t0, code_version=code,
-                          finished_utc=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()),
-                          case=case_rel)
-            if bag.is_dir():
-                (bag / STAMP).write_text(json.dumps(result, indent=1, default=str))
-            _log(f"stage {stage.name}: {result['outcome']} in {result['wall_s']:.0f} s")
+                watcher, env = _watcher()
+            result, interrupted = _run_and_stamp(cfg, stage, bag, controller_file, watcher, env,
+                                                 {"hash": digest, "code_version": code, "case": case_rel})
             stamps[stage.name] = result
             if result["outcome"] != "finished":
                 failed.append(stage.name)
+            if interrupted:
+                break
     finally:
         if watcher is not None:
             watcher.close()
