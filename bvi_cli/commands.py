@@ -44,7 +44,10 @@ def run_tests(argv) -> int:
     """pytest over tests/; exit 5 (no tests collected) counts as failure."""
     command = [sys.executable, "-m", "pytest", *argv]
     code = subprocess.call(command, cwd=str(ROOT))
-    return 1 if code == 5 else code
+    if code == 5:
+        print("bvi.py test: no test ran (pytest collected or selected none): counted as a failure", file=sys.stderr)
+        return 1
+    return code
 
 
 def dispatch(argv) -> int:

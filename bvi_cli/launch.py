@@ -109,6 +109,14 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
     unknown = [n for n in nodes if n not in NODES]
     if unknown:
         raise UsageError(f"--nodes: unknown {unknown}; allowed {list(NODES)}")
+    if not nodes:
+        raise UsageError(f"--nodes {args.nodes!r}: no node named; allowed {list(NODES)}")
+    for flag, value, lo, hi in (("--workers", args.workers, 0, 64), ("--max-steps", args.max_steps, 0, 10000),
+                                ("--settling", args.settling, 0, 1000), ("--noise-map-every", args.noise_map_every,
+                                                                         0, 100000),
+                                ("--timeout-s", args.timeout_s, 0.0, 30 * 86400.0)):
+        if not lo <= value <= hi:
+            raise UsageError(f"{flag} {value}: allowed {lo} to {hi}")
     if not case_file.is_file():
         raise UsageError(f"case file {case_file} not found")
     try:
@@ -119,10 +127,20 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
     overrides["plant.model"] = args.model
     observers = ""
     if args.observers:
+        from bvi_acoustics.observers import ObserverError, load_microphones
         observers = str(Path(args.observers).resolve())
         if not Path(observers).is_file():
             raise UsageError(f"--observers {args.observers}: no such file")
+        try:
+            load_microphones(observers)
+        except ObserverError as exc:
+            raise UsageError(f"--observers: {exc}") from None
         overrides["plant.observers_file"] = observers  # the database hears what the acoustics node hears
+    from bvi_atr_controller.config import ConfigError, load_config
+    try:  # the controller and the workers would refuse it too, after start-up
+        load_config(args.controller_config or None, overrides)
+    except ConfigError as exc:
+        raise UsageError(f"--controller-config: {exc}") from None
     bag = None
     if "recorder" in nodes and not args.no_bag:
         bag = Path(args.bag) if args.bag else default_bag_dir(case.name)

@@ -123,8 +123,6 @@ def test_pytest_collecting_nothing_is_a_failure():
     _no_traceback(r)
 
 
-@pytest.mark.xfail(strict=True, reason="bvi.py test maps pytest's exit 5 to 1 silently: with -k selecting "
-                                       "nothing the user sees only 'N deselected' and exit 1, no word that no test ran")
 def test_pytest_collecting_nothing_says_no_test_ran():
     r = _bvi("test", "-k", "no_such_test_name_xyz", "tests/foundation/test_layout.py", "-q", "-p", "no:cacheprovider",
              timeout=120)
@@ -168,8 +166,6 @@ def test_case_value_out_of_range(tmp_path):
     assert str(bad) in line and "'rotor.n_blades' = 99" in line and "[1, 12]" in line, line
 
 
-@pytest.mark.xfail(strict=True, reason="a case file that is not UTF-8 text ends in a UnicodeDecodeError "
-                                       "traceback (load_case catches only YAML errors), exit 1")
 def test_binary_case_file(tmp_path):
     bad = tmp_path / "case.yaml"
     bad.write_bytes(GARBAGE)
@@ -195,7 +191,7 @@ CONTROLLER_ONLY = ("demo", "--quick", "--plant", "synthetic", "--nodes", "contro
 @pytest.mark.ros
 def test_garbage_controller_config_reported(tmp_path):
     """The controller node refuses a non-YAML --controller-config with a one-line ConfigError naming the
-    file, and the run stops with a failure (today: 'node died', exit 1; see the xfail below)."""
+    file (the launcher checks it with the controller's own loader before any node starts)."""
     bad = tmp_path / "controller.yaml"
     bad.write_bytes(GARBAGE)
     r = _bvi(*CONTROLLER_ONLY, "--controller-config", str(bad), "--timeout-s", "60", timeout=120)
@@ -205,8 +201,6 @@ def test_garbage_controller_config_reported(tmp_path):
 
 
 @pytest.mark.ros
-@pytest.mark.xfail(strict=True, reason="--controller-config is not checked by the launcher (--observers is): a "
-                                       "garbage file starts the controller, which dies; exit 1 ('node died'), not 2")
 def test_garbage_controller_config_refused_before_start(tmp_path):
     bad = tmp_path / "controller.yaml"
     bad.write_bytes(GARBAGE)
@@ -217,8 +211,6 @@ def test_garbage_controller_config_refused_before_start(tmp_path):
 
 
 @pytest.mark.ros
-@pytest.mark.xfail(strict=True, reason="a non-UTF-8 --observers file passes the launcher's is_file check and the "
-                                       "acoustics node dies with a UnicodeDecodeError traceback, exit 1")
 def test_garbage_observers_file(tmp_path):
     bad = tmp_path / "observers.yaml"
     bad.write_bytes(GARBAGE)
@@ -293,19 +285,11 @@ def test_node_dying_with_keep_going(tmp_path):
 
 @pytest.mark.ros
 @pytest.mark.parametrize("args, flag, value", [
-    pytest.param(["--nodes", "workers", "--workers", "-3", "--timeout-s", "3"], "--workers", "-3",
-                 marks=pytest.mark.xfail(strict=True, reason="--workers -3 is accepted: no worker starts and the "
-                                                             "run waits until its timeout, exit 1")),
-    pytest.param(["--plant", "synthetic", "--nodes", "controller", "--timeout-s", "-5"], "--timeout-s", "-5",
-                 marks=pytest.mark.xfail(strict=True, reason="--timeout-s -5 is accepted: the run times out at once "
-                                                             "('no result after -5 s'), exit 1")),
+    pytest.param(["--nodes", "workers", "--workers", "-3", "--timeout-s", "3"], "--workers", "-3"),
+    pytest.param(["--plant", "synthetic", "--nodes", "controller", "--timeout-s", "-5"], "--timeout-s", "-5"),
     pytest.param(["--plant", "synthetic", "--nodes", "controller", "--settling", "-1", "--timeout-s", "60"],
-                 "--settling", "-1",
-                 marks=pytest.mark.xfail(strict=True, reason="--settling -1 is passed on: the controller dies on "
-                                                             "'settling_revolutions' out of range, exit 1, not 2")),
-    pytest.param(["--nodes", ",", "--timeout-s", "3"], "--nodes", "",
-                 marks=pytest.mark.xfail(strict=True, reason="--nodes with no node name is accepted: nothing starts "
-                                                             "and the run waits until its timeout, exit 1")),
+                 "--settling", "-1"),
+    pytest.param(["--nodes", ",", "--timeout-s", "3"], "--nodes", ""),
 ])
 def test_bad_option_value_refused(args, flag, value):
     r = _bvi("demo", "--quick", "--no-bag", *args, timeout=120)

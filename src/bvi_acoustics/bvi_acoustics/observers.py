@@ -47,6 +47,8 @@ def _load(path):
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
         raise ObserverError(f"{path}: cannot read observer file ({exc})") from exc
+    except (UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ObserverError(f"{path}: not a readable YAML observer file ({type(exc).__name__})") from None
     if not isinstance(data, dict):
         raise ObserverError(f"{path}: expected a mapping with 'microphones' and 'planes'")
     return path, data

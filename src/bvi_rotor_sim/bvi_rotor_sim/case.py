@@ -309,5 +309,7 @@ def load_case(path=None) -> RotorCase:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
-        raise CaseError(f"{path}: not valid YAML: {exc}") from exc
+        raise CaseError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: not a readable YAML text file ({type(exc).__name__})") from None
     return case_from_dict(data, str(path))
