@@ -5,17 +5,22 @@ not under test here; tests/ros/test_closed_loop.py records the real loop).
 """
 import signal
 import sys
-import time
 
 import pytest
 import yaml
 
 from tests.conftest import requires_ros
-from tests.ros.helpers import CONTRACT, ROOT, counts_mcap_ros2, counts_rosbags, rerun_mcap_check, start, stop, \
-    wait_for_line
+from tests.ros.helpers import CONTRACT, ROOT, bag_counts, counts_mcap_ros2, counts_rosbags, rerun_mcap_check, start, \
+    stop, wait_for_bag_counts, wait_for_graph, wait_for_line, wait_until
 
 pytestmark = [requires_ros, pytest.mark.ros]
 PRODUCER = str(ROOT / "tests/ros/synthetic_producer.py")
+DEADLINE_S = 60  # generous: the waits below end as soon as their condition holds
+
+
+def _expected(n_rev):
+    """What the synthetic producer publishes: /rotor/info once, every other contract topic per revolution."""
+    return {t: (1 if t == "/rotor/info" else n_rev) for t in CONTRACT}
 
 
 def _record(tmp_path, ros_env, n_rev, kill=None, pause_s=1.0):
@@ -23,9 +28,17 @@ def _record(tmp_path, ros_env, n_rev, kill=None, pause_s=1.0):
     rec = start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)], ros_env, tmp_path / "rec.log")
     assert wait_for_line(tmp_path / "rec.log", "recorder: writing", 30), (tmp_path / "rec.log").read_text()
     prod = start([sys.executable, PRODUCER, str(n_rev), "0.05", str(pause_s)], ros_env, tmp_path / "prod.log")
-    assert wait_for_line(tmp_path / "prod.log", "done publishing", 60), (tmp_path / "prod.log").read_text()
+    try:
+        assert wait_for_line(tmp_path / "prod.log", "done publishing", DEADLINE_S), \
+            (tmp_path / "prod.log").read_text()
+        # every message published is in a closed chunk of the file before the recorder is stopped or killed
+        ok, counts = wait_for_bag_counts(bag, _expected(n_rev), DEADLINE_S)
+        assert ok, f"recorded {counts}, expected {_expected(n_rev)}\n" + (tmp_path / "rec.log").read_text()
+    except AssertionError:
+        stop(prod)
+        stop(rec)
+        raise
     if kill is not None:
-        time.sleep(2.5)  # > FLUSH_PERIOD_S: everything published is in closed chunks
         rec.send_signal(kill)
         rec.wait(timeout=20)
     prod.wait(timeout=30)
@@ -44,7 +57,7 @@ def test_bag_read_by_independent_readers(tmp_path, ros_env):
     for t in CONTRACT:
         assert topics[t]["topic_metadata"]["offered_qos_profiles"], t
         assert topics[t]["topic_metadata"]["type_description_hash"].startswith("RIHS01_"), t
-    expected = {t: (1 if t == "/rotor/info" else n_rev) for t in CONTRACT}
+    expected = _expected(n_rev)
     counts, stats = counts_mcap_ros2(bag / "bag_0.mcap")
     assert {t: counts[t] for t in CONTRACT} == expected
     assert stats.message_count == sum(expected.values())
@@ -65,8 +78,8 @@ def test_bag_read_by_independent_readers(tmp_path, ros_env):
 
 
 def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
-    """SIGKILL while the producer idles: every message published >= 1 s before is readable by our
-    reader as is, and by all three readers after `recorder --recover`."""
+    """SIGKILL while the producer idles, once the bag's metadata shows every message in a closed chunk:
+    all of them are readable by our reader as is, and by all three readers after `recorder --recover`."""
     from bvi_cli.recorder import read_bag
     n_rev = 5
     bag = _record(tmp_path, ros_env, n_rev, kill=signal.SIGKILL, pause_s=6.0)
@@ -75,7 +88,7 @@ def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
     got = {}
     for topic, _, msg in read_bag(bag):
         got[topic] = got.get(topic, 0) + 1
-    assert {t: got.get(t, 0) for t in CONTRACT} == {t: (1 if t == "/rotor/info" else n_rev) for t in CONTRACT}
+    assert {t: got.get(t, 0) for t in CONTRACT} == _expected(n_rev)
     assert not (bag / "bag_0.mcap").read_bytes().endswith(b"\x89MCAP0\r\n")  # really unfinished
     # recovered, every reader opens it with the same messages
     import subprocess
@@ -88,20 +101,58 @@ def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
     assert rerun_mcap_check(bag / "bag_0.mcap").returncode == 0
 
 
-def test_republish_rerecords_the_same_bytes(tmp_path, ros_env):
-    """replay --republish puts the bag back on the wire: a second recorder gets the same CDR bytes."""
-    import subprocess
+def _by_topic(bag):
+    """{contract topic: [CDR bytes, in the order recorded]}."""
     from bvi_cli.recorder import read_messages
+    got = {t: [] for t in CONTRACT}
+    for t, _, _, data in read_messages(bag):
+        if t in got:
+            got[t].append(bytes(data))
+    return got
+
+
+def _in_order_subset(part, whole):
+    rest = iter(whole)
+    return all(any(x == y for y in rest) for x in part)
+
+
+def test_republish_rerecords_the_same_bytes(tmp_path, ros_env):
+    """replay --republish puts the bag back on the wire: a second recorder gets the same CDR bytes, in
+    the same order. Stream topics (reliable, keep_last 10) arrive whole. A latched topic is reliable with
+    depth 1 on both ends: a newer message may replace one not yet taken (the replay sends them ~10 ms
+    apart), so what its contract guarantees is checked: the newest arrives, and every message that
+    arrives is an original one, in the original order."""
+    import subprocess
+    from bvi_ros.wire import TOPICS
+    latched = {t for t in CONTRACT if TOPICS[t][1] == "latched"}
     bag = _record(tmp_path, ros_env, 4)
+    original = _by_topic(bag)
     bag2 = tmp_path / "bag2"
     rec = start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag2)], ros_env, tmp_path / "rec2.log")
-    assert wait_for_line(tmp_path / "rec2.log", "recorder: writing", 30)
-    time.sleep(2.0)
-    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "replay", str(bag), "--republish", "--rate", "5"],
-                       env=ros_env, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stdout + r.stderr
-    time.sleep(2.0)
-    assert stop(rec) == 0
-    original = sorted((t, bytes(d)) for t, _, _, d in read_messages(bag) if t in CONTRACT)
-    again = sorted((t, bytes(d)) for t, _, _, d in read_messages(bag2) if t in CONTRACT)
-    assert again == original
+    try:
+        assert wait_for_line(tmp_path / "rec2.log", "recorder: writing", 30)
+        # the second recorder's subscriptions are on the graph before the replay publishes
+        ok, probe = wait_for_graph(ros_env, {t: (0, 1) for t in CONTRACT}, DEADLINE_S)
+        assert ok, probe
+        r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "replay", str(bag), "--republish", "--rate", "5"],
+                           env=ros_env, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stdout + r.stderr
+
+        def rerecorded():  # in closed chunks: every stream message, and each latched topic's newest
+            if not (bag2 / "metadata.yaml").is_file():
+                return False
+            again = _by_topic(bag2)
+            return all(len(again[t]) >= len(original[t]) for t in CONTRACT if t not in latched) and \
+                all(original[t][-1] in again[t] for t in latched)
+        assert wait_until(rerecorded, DEADLINE_S, period_s=0.5), \
+            f"re-recorded {bag_counts(bag2)}, recorded {bag_counts(bag)}"
+    finally:
+        rec_exit = stop(rec)
+    assert rec_exit == 0, (tmp_path / "rec2.log").read_text()
+    again = _by_topic(bag2)
+    for t in CONTRACT:
+        if t in latched:
+            assert again[t] and again[t][-1] == original[t][-1], t
+            assert _in_order_subset(again[t], original[t]), t
+        else:
+            assert again[t] == original[t], t
