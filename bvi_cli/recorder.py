@@ -287,6 +287,25 @@ def read_bag(path, topics=None):
         yield topic, t, decode(type_name, data)
 
 
+def read_arrays(path, topics=None, skipped=None):
+    """Yield (topic, log_time_ns, message object, arrays(message)) of every message that decodes and has
+    the wire contract's shapes. One that does not (a foreign or corrupted writer) is skipped and named on
+    stderr, so the rest of the bag is still analysed; `skipped` (a list) collects (topic, time, reason)."""
+    from bvi_ros.wire import arrays
+    for topic, type_name, t, data in read_messages(path, topics):
+        try:
+            msg = decode(type_name, data)
+            values = arrays(msg)
+        except Exception as exc:  # rclpy's deserialiser and numpy's reshape raise several kinds
+            reason = f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
+            print(f"bag {path}: skipped a malformed {topic} message at log time {t} ns ({reason})",
+                  file=sys.stderr, flush=True)
+            if skipped is not None:
+                skipped.append((topic, t, reason))
+            continue
+        yield topic, t, msg, values
+
+
 def recover(path) -> dict:
     """Rewrite the MCAP of a bag whose recorder was killed (no summary/footer) from its readable
     records, so that every MCAP reader opens it; the original is kept as <file>.truncated.

@@ -15,23 +15,23 @@ from pathlib import Path
 import numpy as np
 from bvi_atr_controller.states import BEFORE_LOOP
 
-from .recorder import BagError, bag_file, read_bag, read_messages
+from .recorder import BagError, bag_file, read_arrays, read_messages
 
 R_OVER_R = 0.87  # the paper's station for Cn*M^2 (Figs 3-5, 9)
 
 
 def load_run(bag) -> dict:
     """The messages a replay needs, as numpy dicts, in bag order."""
-    from bvi_ros.wire import arrays
-    run = {"info": None, "blade_state": [], "noise_map": [], "status": [], "harmonics": [], "command": []}
+    run = {"info": None, "blade_state": [], "noise_map": [], "status": [], "harmonics": [], "command": [],
+           "skipped": []}
     wanted = {"/rotor/info": "info", "/rotor/blade_state": "blade_state", "/acoustics/noise_map": "noise_map",
               "/atr/status": "status", "/acoustics/bpf_harmonics": "harmonics", "/atr/torque_command": "command"}
-    for topic, _, msg in read_bag(bag, set(wanted)):
+    for topic, _, _, values in read_arrays(bag, set(wanted), run["skipped"]):
         key = wanted[topic]
         if key == "info":
-            run["info"] = arrays(msg)
+            run["info"] = values
         else:
-            run[key].append(arrays(msg))
+            run[key].append(values)
     return run
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from bvi_atr_controller.states import BEFORE_LOOP
 
-from .recorder import BagError, bag_file, read_bag
+from .recorder import BagError, bag_file, read_arrays
 
 R_OVER_R = 0.87
 
@@ -25,7 +25,10 @@ def blueprint():
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.Spatial3DView(name="rotor (surface pressure)", origin="/rotor"),
+                rrb.Tabs(rrb.Spatial3DView(name="rotor (surface pressure)", origin="/rotor"),
+                         # the azimuth_step time line: the uncontrolled and the final revolution, step by step
+                         rrb.Spatial3DView(name="rotor through one revolution (azimuth_step)", origin="/",
+                                           contents=["/rotor_uncontrolled/**", "/rotor_final/**"])),
                 rrb.Horizontal(rrb.Spatial2DView(name="BVISPL map", origin="/noise_map/bvispl"),
                                rrb.Spatial2DView(name="OASPL map", origin="/noise_map/oaspl")),
             ),
@@ -90,9 +93,10 @@ class RunLogger:
         self.revolution = int(rev)
         rr.set_time("revolution", sequence=self.revolution)
 
-    def on_message(self, topic, msg):
+    def on_message(self, topic, msg, values=None):
+        """Log one message; values: its arrays() when the caller has them already."""
         from bvi_ros.wire import arrays
-        d = arrays(msg)
+        d = arrays(msg) if values is None else values
         handler = getattr(self, "_" + topic.strip("/").replace("/", "_"), None)
         if handler is not None:
             handler(d)
@@ -226,8 +230,8 @@ def record_bag(bag, save_path=None) -> Path:
         rr.spawn(default_blueprint=blueprint())
     logger = RunLogger()
     n = 0
-    for topic, _, msg in read_bag(bag):
-        logger.on_message(topic, msg)
+    for topic, _, msg, values in read_arrays(bag):
+        logger.on_message(topic, msg, values)
         n += 1
     logger.finish()
     rr.disconnect()

@@ -427,11 +427,7 @@ def _malformed_bag(path, kind):
     return path
 
 
-MALFORMED = pytest.mark.xfail(strict=True, reason="one malformed or undecodable message ends replay/view with a "
-                                                  "traceback (arrays(): cannot reshape array / Fast CDR exception)")
 
-
-@MALFORMED
 @pytest.mark.parametrize("kind", ["short_array", "undecodable"])
 def test_replay_of_a_bag_with_one_bad_message(tmp_path, replayed, kind):
     """Either the bad message is skipped with a word on stderr naming its topic (and the outputs are the
@@ -605,7 +601,8 @@ def test_view_blueprint_views_and_what_they_show(viewed):
     views = _blueprint_views(viewed["blueprint"])
     got = {v["name"]: (v["class"], v["origin"]) for v in views.values()}
     assert got == {
-        "rotor (surface pressure)": ("3D", "/rotor"), "BVISPL map": ("2D", "/noise_map/bvispl"),
+        "rotor (surface pressure)": ("3D", "/rotor"), "rotor through one revolution (azimuth_step)": ("3D", "/"),
+        "BVISPL map": ("2D", "/noise_map/bvispl"),
         "OASPL map": ("2D", "/noise_map/oaspl"), "Cn M^2 at 0.87 R": ("TimeSeries", "/signals/cn_m2_087R"),
         "tip torsion (deg)": ("TimeSeries", "/signals/tip_torsion_deg"),
         "ATR torques (N m)": ("TimeSeries", "/signals/torque_nm"),
@@ -617,8 +614,6 @@ def test_view_blueprint_views_and_what_they_show(viewed):
         assert any(_shown(v, p) for p in entities), v
 
 
-@pytest.mark.xfail(strict=True, reason="the azimuth_step sweeps are logged at /rotor_uncontrolled and /rotor_final, "
-                                       "outside every blueprint view (the 3D view's origin is /rotor)")
 def test_view_blueprint_shows_the_azimuth_sweeps(viewed):
     """view's docstring: `azimuth_step` is the 3D rotor through the uncontrolled and the final revolution;
     a view of the blueprint must take in those entities, or that time line shows nothing."""
@@ -627,7 +622,6 @@ def test_view_blueprint_shows_the_azimuth_sweeps(viewed):
         assert any(_shown(v, path) for v in views), path
 
 
-@MALFORMED
 @pytest.mark.parametrize("kind", ["short_array", "undecodable"])
 def test_view_of_a_bag_with_one_bad_message(tmp_path, kind):
     """As for replay: skip it with a word naming the topic (exit 0, a readable recording) or exit 2 with a
