@@ -143,7 +143,11 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
         raise UsageError(f"--controller-config: {exc}") from None
     bag = None
     if "recorder" in nodes and not args.no_bag:
-        bag = Path(args.bag) if args.bag else default_bag_dir(case.name)
+        # Choice: a relative --bag is the caller's, as for any command-line path; an existing one is refused
+        # here, before anything is written into it (the recorder refuses it too).
+        bag = Path(args.bag).resolve() if args.bag else default_bag_dir(case.name)
+        if bag.exists():
+            raise UsageError(f"--bag {args.bag or bag}: {bag} exists; choose a new path (nothing was written)")
     return dict(nodes=nodes, case=case, case_file=case_file, quick=quick, bag=bag, overrides=overrides,
                 observers=observers, timeout_s=args.timeout_s or (3600.0 if quick else 6 * 3600.0))
 

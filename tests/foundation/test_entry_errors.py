@@ -297,3 +297,24 @@ def test_bad_option_value_refused(args, flag, value):
     _no_traceback(r)
     line = _one_line_error(r)
     assert flag in line and value in line, line
+
+
+# --- the bag path ------------------------------------------------------------------------------------------
+
+def test_existing_bag_is_refused_and_left_as_it_was(tmp_path):
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "summary.json").write_text("earlier run\n")
+    r = _bvi("demo", "--quick", "--bag", str(bag))
+    assert r.returncode == 2, _show(r)
+    _no_traceback(r)
+    assert str(bag) in _one_line_error(r) and "exists" in _one_line_error(r)
+    assert [p.name for p in bag.iterdir()] == ["summary.json"] and (bag / "summary.json").read_text() == "earlier run\n"
+
+
+def test_relative_bag_is_the_callers(tmp_path, monkeypatch):
+    """A relative --bag lies under the caller's working directory, not under the repository root."""
+    from bvi_cli.launch import COARSE_CASE, _plan, parser
+    monkeypatch.chdir(tmp_path)
+    args = parser("demo", need_config=False).parse_args(["--quick", "--bag", "runs/one"])
+    assert _plan(args, COARSE_CASE, True)["bag"] == tmp_path / "runs" / "one"
