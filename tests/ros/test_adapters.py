@@ -8,13 +8,12 @@ pressures (Pa) agree to 1e-9 of the signal's peak, levels (dB, a logarithm that 
 to 1e-6 dB absolute. A relative tolerance on dB would fail near 0 dB for round-off alone.
 """
 import sys
-import time
 
 import numpy as np
 import pytest
 
 from tests.conftest import requires_ros
-from tests.ros.helpers import ROOT, start, stop, wait_for_line
+from tests.ros.helpers import ROOT, start, stop, wait_for_bag_counts, wait_for_graph, wait_for_line
 
 pytestmark = [requires_ros, pytest.mark.ros]
 COARSE = ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml"
@@ -36,17 +35,29 @@ def bag(tmp_path_factory, request):
     procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
                         "-p", "map_n_y:=4"], env, tmp / "acoustics.log"))
     assert wait_for_line(tmp / "acoustics.log", "waiting for /rotor/info", 60), (tmp / "acoustics.log").read_text()
-    time.sleep(2.0)
-    rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
-                   "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
-                   "-p", "wait_for_subscribers:=2"],
-                  env, tmp / "rotor.log")
-    rotor.wait(timeout=300)
-    assert rotor.returncode == 0, (tmp / "rotor.log").read_text()
-    wait_for_line(tmp / "acoustics.log", "revolution 2 ", 120)
-    time.sleep(2.0)
-    for p in reversed(procs):
-        stop(p)
+    try:
+        # the stand-in's surface pressure reaches the recorder and the acoustics node, and the acoustics
+        # outputs reach the recorder, from revolution 0 on: their endpoints are discovered before the rotor
+        # starts
+        ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 2),
+                                         "/acoustics/bpf_harmonics": (1, 1), "/acoustics/mic_signals": (1, 1),
+                                         "/acoustics/noise_map": (1, 1)}, 60)
+        assert ok, probe
+        rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
+                       "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
+                       "-p", "wait_for_subscribers:=2"],
+                      env, tmp / "rotor.log")
+        procs.append(rotor)
+        rotor.wait(timeout=300)
+        assert rotor.returncode == 0, (tmp / "rotor.log").read_text()
+        # revolutions 0..2 and the acoustics of each (noise map: the first revolution) in closed chunks of the bag
+        ok, counts = wait_for_bag_counts(bag, {"/rotor/info": 1, "/rotor/blade_state": 3,
+                                               "/rotor/surface_pressure": 3, "/acoustics/bpf_harmonics": 3,
+                                               "/acoustics/mic_signals": 3, "/acoustics/noise_map": 1}, 120)
+    finally:
+        for p in reversed(procs):
+            stop(p)
+    assert ok, f"recorded {counts}\n" + (tmp / "acoustics.log").read_text()[-3000:]
     return bag
 
 
@@ -110,22 +121,37 @@ def test_acoustics_outputs_equal_the_core(bag):
 
 
 def test_rotor_node_idles_after_publishing_a_solution_enough_times(tmp_path):
-    """idle_after_revolutions = 1, idle_period_s = 3: revolutions 0..3 are then 3 s apart (the pause
-    that bounds the bag while the controller identifies); with no idling they would follow at once."""
+    """idle_after_revolutions = 1, idle_period_s = 3: revolution 0 goes out at once, revolutions 1..3
+    each idle_period_s after the one before (the pause that bounds the bag while the controller
+    identifies); with no idling they would follow at once (revolution_period_s = 0). The spacing is
+    measured on the node's own clock: the DDS source timestamp it puts on each message it writes."""
     import os
+    from bvi_rotor_sim.case import load_case
+    idle_s = 3.0
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     env.setdefault("ROS_DOMAIN_ID", "42")
     env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
-    rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
-                   "-p", "inflow:=uniform", "-p", "max_revolutions:=4", "-p", "revolution_period_s:=0.0",
-                   "-p", "idle_after_revolutions:=1", "-p", "idle_period_s:=3.0"], env, tmp_path / "rotor.log")
+    log = tmp_path / "listener.log"
+    listener = start([sys.executable, "-m", "tests.ros.helpers", "listen", "/rotor/blade_state"], env, log)
+    rotor = None
     try:
-        assert wait_for_line(tmp_path / "rotor.log", "revolution 0, control step 0", 300), \
-            (tmp_path / "rotor.log").read_text()
-        t0 = time.monotonic()
-        rotor.wait(timeout=60)
-        elapsed = time.monotonic() - t0
+        assert wait_for_line(log, "listening on /rotor/blade_state", 60), log.read_text()
+        rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
+                       "-p", "inflow:=uniform", "-p", "max_revolutions:=4", "-p", "revolution_period_s:=0.0",
+                       "-p", "idle_after_revolutions:=1", "-p", f"idle_period_s:={idle_s}",
+                       "-p", "wait_for_subscribers:=1"], env, tmp_path / "rotor.log")
+        rotor.wait(timeout=300)
+        assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
+        assert wait_for_line(log, "/rotor/blade_state 3 ", 60), log.read_text()  # the last revolution arrived
     finally:
-        stop(rotor)
-    assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
-    assert elapsed >= 8.5, elapsed  # three idle pauses of 3 s before revolution 3 ends the run
+        stop(listener)
+        if rotor is not None:
+            stop(rotor)
+    msgs = [line.split() for line in log.read_text().splitlines() if line.startswith("/rotor/blade_state ")]
+    assert [int(m[1]) for m in msgs] == [0, 1, 2, 3], msgs
+    assert {int(m[2]) for m in msgs} == {0}  # one solution throughout: no command
+    period = 2 * np.pi / load_case(COARSE).omega_rad_s
+    assert [float(m[3]) for m in msgs] == pytest.approx([0.0, period, 2 * period, 3 * period], abs=1e-8)
+    written_s = np.array([int(m[4]) for m in msgs]) * 1e-9
+    # the node sleeps idle_s (monotonic clock) between writes; 10 ms covers the system clock's slew
+    assert np.diff(written_s).min() >= idle_s - 0.01, np.diff(written_s)
