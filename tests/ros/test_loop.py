@@ -10,16 +10,16 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from collections import defaultdict
 
 import pytest
 
 from tests.conftest import requires_ros
 from tests.ros.helpers import CONTRACT, ROOT, counts_mcap_ros2, counts_rosbags, rerun_mcap_check, start, stop, \
-    wait_for_line
+    wait_for_line, wait_until
 
 pytestmark = [requires_ros, pytest.mark.ros]
+REVOLUTIONS_AFTER_KILL = 20  # revolutions on the last command the simulator must publish after the kill
 
 
 def _lines(path):
@@ -49,23 +49,29 @@ def loop(tmp_path_factory):
     try:
         assert wait_for_line(tmp / "launch.log", "started controller", 60), (tmp / "launch.log").read_text()
         pid = int(re.search(r"started controller \(pid (\d+)\)", (tmp / "launch.log").read_text()).group(1))
-        end = time.time() + 300
-        while time.time() < end and max([s for s, _ in _lines(tmp / "sub.log")["command"]] or [0]) < 2:
-            time.sleep(0.5)
+        result["commanded_before_kill"] = bool(wait_until(
+            lambda: max([s for s, _ in _lines(tmp / "sub.log")["command"]] or [0]) >= 2, 300, period_s=0.5))
         os.kill(pid, signal.SIGKILL)
-        t_kill = time.time()
-        time.sleep(1.0)  # a command in flight lands; then the simulator is on its own
-        got = _lines(tmp / "sub.log")
-        result["last_command"] = max(s for s, _ in got["command"])
-        result["revolution_at_kill"] = max(r for _, r in got["blade_state"])
-        while time.time() < t_kill + 60 and \
-                max(r for _, r in _lines(tmp / "sub.log")["blade_state"]) < result["revolution_at_kill"] + 20:
-            time.sleep(0.5)
+        # the newest revolution the subscriber has seen once the controller is gone (the simulator may be
+        # a few revolutions further on)
+        result["revolution_at_kill"] = max([r for _, r in _lines(tmp / "sub.log")["blade_state"]] or [-1])
+
+        def on_its_own():
+            # revolutions after the kill that carry the newest command ever sent (no command can follow
+            # the kill; one in flight may still land, so the newest is re-read each time)
+            got = _lines(tmp / "sub.log")
+            last = max([s for s, _ in got["command"]] or [-1])
+            return sum(1 for s, r in got["blade_state"]
+                       if r > result["revolution_at_kill"] and s == last) >= REVOLUTIONS_AFTER_KILL
+        # generous (20 revolutions take seconds) and, with the 300 s above, inside the run's --timeout-s 400
+        result["ran_on_after_kill"] = bool(wait_until(on_its_own, 90, period_s=0.5))
         result["launcher_exit"] = stop(launcher, signal.SIGINT, 90)
     finally:
         for p in (launcher, sub, stand_in):
             stop(p, signal.SIGINT, 30)
     result["sub"] = _lines(tmp / "sub.log")
+    # every command was sent before the kill (the controller is not restarted): the newest is the last
+    result["last_command"] = max([s for s, _ in result["sub"]["command"]] or [-1])
     result["launch_log"] = (tmp / "launch.log").read_text()
     return result
 
@@ -76,9 +82,18 @@ def test_external_subscriber_receives_commands_and_harmonics(loop):
 
 
 def test_simulator_keeps_running_on_last_command_after_controller_dies(loop):
-    after = [(s, r) for s, r in loop["sub"]["blade_state"] if r > loop["revolution_at_kill"] + 2]
-    assert len(after) >= 15, loop["launch_log"][-3000:]
-    assert {s for s, _ in after} == {loop["last_command"]}
+    assert loop["commanded_before_kill"], loop["launch_log"][-3000:]  # killed mid-run, after command 2
+    assert loop["ran_on_after_kill"], loop["launch_log"][-3000:]
+    after = [(s, r) for s, r in loop["sub"]["blade_state"] if r > loop["revolution_at_kill"]]
+    revolutions = [r for _, r in after]
+    assert revolutions == sorted(set(revolutions))  # in order, each once
+    steps = [s for s, _ in after]
+    assert loop["last_command"] in steps, steps
+    first = steps.index(loop["last_command"])
+    # the command in force at the kill until the one in flight (if any) lands, then the last one for good
+    assert len(set(steps[:first])) <= 1 and all(s < loop["last_command"] for s in steps[:first]), steps
+    assert steps[first:] == [loop["last_command"]] * len(steps[first:])
+    assert len(steps[first:]) >= REVOLUTIONS_AFTER_KILL
     assert "node(s) died: controller" in loop["launch_log"]
     assert "recorder: closed" in loop["launch_log"] or "stopped all processes" in loop["launch_log"]
 
