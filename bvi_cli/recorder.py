@@ -11,6 +11,7 @@ message of ~2.5 MB always closes its own chunk). metadata.yaml is rewritten atom
     python -m bvi_cli.recorder --recover DIR     (a killed recorder's bag -> complete MCAP for every reader)
 """
 import argparse
+import copy
 import json
 import os
 import re
@@ -25,6 +26,7 @@ from bvi_ros.wire import CLOCK_TOPIC, TOPICS
 
 CHUNK_BYTES = 1024 * 1024
 FLUSH_PERIOD_S = 1.0
+READER_DEPTH = 100  # history of the recorder's subscriptions (the bag records the contract's QoS)
 PREFIXES = ("/rotor/", "/acoustics/", "/atr/")
 _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
                "uint32", "int64", "uint64", "string", "wstring"}
@@ -426,8 +428,12 @@ class Recorder:
 
         def callback(data, topic=topic):
             writer.write(topic, data)
+        # The bag keeps the contract's QoS (what a replay offers); the recorder's own reader keeps a deeper
+        # history, so a burst on a depth-1 latched topic is not thinned before it is written.
+        reader = copy.copy(profile)
+        reader.depth = max(profile.depth, READER_DEPTH)
         self._subs[topic] = self.node.create_subscription(self._message_class(type_name), topic, callback,
-                                                          profile, raw=True)
+                                                          reader, raw=True)
 
     def _discover(self):
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
