@@ -92,3 +92,14 @@ def test_evaluate_control_service_types():
     _, back_resp = _roundtrip(response)
     assert back_req.case_index == 3 and len(back_req.u_rad) == 8
     assert back_resp.success and len(back_resp.z_db) == 12
+
+
+def test_control_status_constants_are_the_controller_states():
+    """ControlStatus.STATE_* (what other ROS tools compare `state` with) are exactly the controller core's
+    ControlState values, one constant per state."""
+    from bvi_msgs.msg import ControlStatus
+
+    from bvi_atr_controller.states import ControlState
+    constants = {name[len("STATE_"):]: getattr(ControlStatus, name) for name in dir(ControlStatus)
+                 if name.startswith("STATE_")}
+    assert constants == {s.name: s.value for s in ControlState}
