@@ -62,9 +62,11 @@ def dispatch(argv) -> int:
     try:
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as error:
-        if error.name and module_name.startswith(error.name):
-            print(f"bvi.py {name}: not built yet ({module_name} does not exist in this checkout)",
-                  file=sys.stderr)
+        from .bootstrap import ros_packages
+        missing = error.name or ""
+        if missing and (module_name.startswith(missing) or missing.split(".")[0] in ros_packages()):
+            print(f"bvi.py {name}: not built yet ({module_name} needs {missing}, which this environment cannot "
+                  f"import; python3 bvi.py bootstrap builds it)", file=sys.stderr)
             return 3
         raise
     result = getattr(module, function_name)(rest)

@@ -82,8 +82,6 @@ def test_not_built_command_exit_3():
     assert line.startswith("bvi.py sim: not built yet") and "bvi_rotor_sim.driver" in line
 
 
-@pytest.mark.xfail(strict=True, reason="dispatch's 'not built' check matches only the command's own module: "
-                                       "demo without the built bvi_rotor_sim ends in a ModuleNotFoundError traceback")
 def test_not_built_dependency_exit_3():
     env = _env(BVI_IN_ENV="1", PYTHONPATH=str(ROOT))
     r = _bvi("demo", "--quick", env=env)
