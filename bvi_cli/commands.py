@@ -28,12 +28,26 @@ def print_help() -> None:
         print(f"  {name:<10} {text}")
 
 
+def _help_only(argv, text: str) -> bool:
+    """`bvi.py bootstrap --help` / `env --help`: print what the command does instead of doing it."""
+    if any(a in ("-h", "--help") for a in argv):
+        print(text)
+        return True
+    return False
+
+
 def _bootstrap_done(argv) -> int:
+    if _help_only(argv, "usage: python3 bvi.py bootstrap [--rebuild]\n\nset up .venv from requirements.lock and "
+                        "colcon-build every package in src/ (--rebuild: build again); a no-op when up to date"):
+        return 0
     print("environment ready: .venv and ros2_ws/install are up to date")
     return 0
 
 
 def print_env(argv) -> int:
+    if _help_only(argv, "usage: python3 bvi.py env\n\nprint the shell exports of the environment: "
+                        'eval "$(python3 bvi.py env)"'):
+        return 0
     import os
     for key in ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "PATH", "VIRTUAL_ENV"):
         print(f"export {key}='{os.environ.get(key, '')}'")

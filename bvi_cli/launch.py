@@ -93,7 +93,12 @@ class Monitor:
 
 
 def _fmt_s(s: float) -> str:
-    return f"{int(s // 60)}:{s % 60:04.1f}" if s >= 60 else f"{s:.1f} s"
+    """Seconds as 'm:ss.s' from a minute on (rounded first, so 539.99 s is 9:00.0, not 8:60.0)."""
+    tenths = int(round(s * 10))
+    if tenths < 600:
+        return f"{tenths / 10:.1f} s"
+    minutes, rest = divmod(tenths, 600)
+    return f"{minutes}:{rest / 10:04.1f}"
 
 
 class UsageError(ValueError):

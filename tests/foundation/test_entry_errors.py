@@ -316,3 +316,18 @@ def test_relative_bag_is_the_callers(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     args = parser("demo", need_config=False).parse_args(["--quick", "--bag", "runs/one"])
     assert _plan(args, COARSE_CASE, True)["bag"] == tmp_path / "runs" / "one"
+
+
+@pytest.mark.parametrize("seconds, text", [(5.04, "5.0 s"), (59.96, "1:00.0"), (539.99, "9:00.0"),
+                                           (125.3, "2:05.3"), (3599.96, "60:00.0")])
+def test_durations_print_as_a_clock_reads(seconds, text):
+    """The launcher's times: rounded before they are split, so no '8:60.0'."""
+    from bvi_cli.launch import _fmt_s
+    assert _fmt_s(seconds) == text
+
+
+@pytest.mark.parametrize("command, absent", [("bootstrap", "environment ready"), ("env", "export ")])
+def test_help_of_a_command_without_options_does_not_run_it(command, absent):
+    r = _bvi(command, "--help")
+    assert r.returncode == 0, _show(r)
+    assert r.stdout.startswith(f"usage: python3 bvi.py {command}") and absent not in r.stdout, _show(r)
