@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from bvi_acoustics.spectra import controller_outputs
 
 from .multicyclic import cost
 from .states import ControlState
@@ -58,7 +59,6 @@ class ClosedLoop:
     def settled(self, revolutions):
         """(z, revolution) of the first settled measurement among `revolutions` (in arrival order), else
         (None, None); revolutions after it are not looked at (the next command changes what is settled)."""
-        from bvi_acoustics.spectra import controller_outputs
         for rev in revolutions:
             if rev.control_step != self.in_force:
                 continue

@@ -82,7 +82,8 @@ class ControllerNode:
         if result is not None:
             fill(msg, result)
         else:
-            fill(msg, control_step=self.loop.in_force if self.loop else 0, u_rad=np.zeros(8) if self.controller is None else self.controller.u,
+            fill(msg, control_step=self.loop.in_force if self.loop else 0,
+                 u_rad=np.zeros(8) if self.controller is None else self.controller.u,
                  z_db=np.full(12, np.nan) if z is None else z, cost=cost)
         msg.state, msg.message = state, message or msg.message
         self.pub_status.publish(stamp(msg, self.sim_time_s))

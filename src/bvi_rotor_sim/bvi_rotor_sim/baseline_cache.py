@@ -3,8 +3,8 @@
 The rotor node, the controller's plant and every identification worker start from the same baseline.
 With a cache folder (RotorResponse passes it: its argument, or the environment variable BVI_BASELINE_CACHE
 that `bvi.py` sets for the nodes it starts) the first process solves it under a file lock and the others
-wait and load it, instead of all solving it at once on the same cores. The key covers the whole case, the model, the
-inflow model and the rotor package's source code.
+wait and load it, instead of all solving it at once on the same cores. The key covers the whole case,
+the model, the inflow model and the rotor package's source code.
 """
 import fcntl
 import hashlib
