@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_rotor_sim.inflow import INFLOW_MODELS
-from bvi_atr_controller.states import BEFORE_LOOP, STEP_STATES, ControlState
+from bvi_atr_controller.states import BEFORE_LOOP, STEP_FIELDS, STEP_STATES, ControlState, step_line
 
 from .processes import ROOT, Child, isolated_env, node_command
 
@@ -372,6 +372,8 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     if last:
         out["final_bvispl_db"], out["final_oaspl_db"] = last[-1].bvispl_db[0], last[-1].oaspl_db[0]
     out["cost_history"] = [float(s.cost) for s in steps]
+    out["steps"] = [{k: (str(getattr(s, k)) if k == "state" else float(getattr(s, k))) for k in STEP_FIELDS}
+                    for s in steps]
     out["u_history_deg"] = [np.rad2deg(np.asarray(s.u_rad)).round(5).tolist() for s in steps]
     out["step_compute_s"] = [float(s.step_compute_s) for s in steps]
     final_status = [s for s in monitor.status if s.state == ControlState.FINISHED]
@@ -407,6 +409,8 @@ def print_summary(s: dict):
         rows.append(("final u (deg)", " ".join(f"{v:+.4f}" for v in s["u_history_deg"][-1])))
     if s["cost_history"]:
         rows.append(("J history", " ".join(f"{j:.4g}" for j in s["cost_history"])))
+    for row in s.get("steps", []):
+        rows.append((f"control step {row['control_step']}", step_line(row).split(": ", 1)[1] + f" ({row['state']})"))
     if "final_cost" in s:
         rows.append(("final J (settled final command)", f"{s['final_cost']:.5g}"))
     rows.append(("control steps / revolutions", f"{s['control_steps']} / {s['revolutions']}"))

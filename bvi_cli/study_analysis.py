@@ -5,7 +5,7 @@ Uncontrolled = the last revolution under control step 0, controlled = the last u
 Table 2/3 layout of u, N_b/rev hub loads, the region behind the rotor, the controller cost per step.
 """
 import numpy as np
-from bvi_atr_controller.states import BEFORE_LOOP, STEP_STATES, ControlState
+from bvi_atr_controller.states import BEFORE_LOOP, STEP_FIELDS, STEP_STATES, ControlState
 
 from .replay import _pick, analyse, final_step, load_run
 
@@ -74,6 +74,7 @@ def analyse_bag(bag) -> dict:
     steps = [s for s in run["status"] if s["state"] in STEP_STATES]
     out["control_steps"] = len(steps)
     out["step_compute_s"] = [float(s["step_compute_s"]) for s in steps]
+    out["steps"] = [{k: (s.get(k, "") if k == "state" else float(s.get(k, np.nan))) for k in STEP_FIELDS} for s in steps]
     out["cost_history"] = [float(s["cost"]) for s in run["status"]
                            if s["state"] not in BEFORE_LOOP | {ControlState.FAULT}]
     final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)

@@ -6,6 +6,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bvi_atr_controller.states import step_line
 
 from . import study_figures as F
 from .processes import ROOT
@@ -250,6 +251,7 @@ def _findings(analyses, numbers) -> list:
                      + " of Cn M^2 at 0.87 R grew where the paper's fell: the microphone's noise came down through other"
                      " changes of the loads (phases, other harmonics or radii), not a smaller 24/30-per-rev amplitude.")
         out.append(line)
+        out += [f"  - {step_line(row)}" for row in a.get("steps", [])]
     return out
 
 

@@ -15,6 +15,13 @@ def test_defaults_are_the_paper_choices():
     assert (cfg.window.start_deg, cfg.window.end_deg, cfg.window.harmonics) == (260.0, 320.0, (4, 5))
     assert cfg.n_outputs == 12 and cfg.degree == 2 and cfg.window.n_controls == 8
     assert len(cfg.design.cases()) == 1 + 8 * 2 * 2 + 4
+    # beyond the paper (its Sec. 5 outlook): trust-region step control and the adaptive T, each switchable
+    assert cfg.trust_region.initial_radius_rad == pytest.approx(np.deg2rad(0.2)) and cfg.gradient_update == "rls"
+    paper = load_config(overrides={"trust_region.step_control": "paper", "adaptive.gradient_update": "fixed"})
+    assert paper.trust_region is None and paper.gradient_update == "fixed"
+    ctrl = make_controller(cfg, np.ones((12, 8)))
+    assert ctrl.adaptive and ctrl.trust is cfg.trust_region
+    assert not make_controller(paper, np.ones((12, 8))).adaptive
 
 
 @pytest.mark.parametrize("key,value,needle", [
@@ -23,11 +30,24 @@ def test_defaults_are_the_paper_choices():
     ("plant.model", "rigid", "plant.model='rigid'"),
     ("outputs.bpf_harmonics", [17, 6], "need [first, last]"),
     ("window.end_deg", 260.0, "width must be in (0, 360)"),
+    ("trust_region.step_control", "halving", "trust_region.step_control='halving'"),
+    ("trust_region.initial_radius_deg", 2.0, "trust_region.initial_radius_deg=2: allowed (0, max_radius_deg=1]"),
+    ("trust_region.accept_ratio", 0.5, "need 0 <= accept <= shrink < expand < 1"),
+    ("adaptive.gradient_update", "kalman", "adaptive.gradient_update='kalman': allowed fixed, rls"),
+    ("adaptive.forgetting", 0.2, "adaptive.forgetting=0.2 out of range"),
 ])
 def test_bad_config_values_named(key, value, needle):
     with pytest.raises(ConfigError, match=None) as exc:
         load_config(overrides={key: value})
     assert needle in str(exc.value) and "controller.yaml" in str(exc.value)
+
+
+def test_retired_key_named(tmp_path):
+    from bvi_atr_controller.config import DEFAULT_CONFIG
+    old = tmp_path / "old.yaml"
+    old.write_text(DEFAULT_CONFIG.read_text().replace("safety:\n", "safety:\n  max_cost_increase: 1.5\n"))
+    with pytest.raises(ConfigError, match="old.yaml: safety.max_cost_increase is no longer read: the step control"):
+        load_config(old)
 
 
 def test_database_reused_and_loop_converges(tmp_path):

@@ -130,19 +130,6 @@ def test_torque_limit_applied_and_flagged():
     assert r.torque_nm.shape == (2, 180) and r.azimuth_rad.shape == (180,)
 
 
-def test_cost_increase_halves_the_step():
-    """A wrong-sign gradient makes the first step raise J: the next command is the midpoint, flagged."""
-    z0, t = plant()
-    c = Controller(-t, 1.0, 1e4, limits=SafetyLimits(max_twist_rad=np.inf, max_cost_increase=1.2))
-    r0 = c.step(z0)
-    u1 = r0.u_rad
-    r1 = c.step(z0 + t @ u1)
-    assert r1.cost > 1.2 * r0.cost
-    assert r1.step_halved and r1.state == "halving" and "step halved" in r1.message
-    assert np.allclose(r1.u_rad, 0.5 * u1)
-    assert r1.step_compute_s > 0
-
-
 def test_reset_restarts_the_loop():
     z0, t = plant()
     c = Controller(t, 1.0, 1e4, limits=NO_LIMITS)

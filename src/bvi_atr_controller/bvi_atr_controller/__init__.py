@@ -2,7 +2,9 @@
 
 harmonics      Hann-window control variables u, twist increment, extraction, windowed Cn*M^2 spectrum
 multicyclic    Eq. (6) law, cost J, convergence, Controller.step(z) -> StepResult
-safety         z validation, twist/torque limits, step halving parameters
+trust_region   step control: quadratic model of J, step within a radius, acceptance on measured/predicted
+adaptive       AdaptiveGradient: T = T_identified + C, C by guarded recursive least squares
+safety         z validation, twist/torque limits
 database       DatabaseDesign, case keys, Database (npz + json), run_database (serial)
 identification pairwise least-squares polynomials -> PolynomialGradient.gradient(u) = T
 inverse        TorsionInverse: harmonic balance of Eq. (2) -> torque_nm (2, N_psi)

@@ -5,9 +5,15 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .adaptive import GRADIENT_UPDATES, AdaptiveError, RlsSettings
 from .database import DatabaseDesign
 from .harmonics import HarmonicsError, WindowSpec
 from .safety import SafetyError, SafetyLimits
+from .trust_region import TrustRegion, TrustRegionError
+
+# Keys of earlier configs that no longer mean anything: refused by name, so a stale file is not half-applied.
+RETIRED_KEYS = {"safety.max_cost_increase": "the step control is trust_region.* (step acceptance on the predicted J)",
+                "safety.max_halvings": "the step control is trust_region.* (step acceptance on the predicted J)"}
 
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config" / "controller.yaml"
 
@@ -33,6 +39,9 @@ class ControllerConfig:
     model: str
     source: str
     observers_file: str = ""  # the acoustics' observer YAML: its first microphone is the plant's (empty: default)
+    trust_region: TrustRegion = None  # None: the paper's unbounded Eq. (6) step
+    gradient_update: str = "fixed"  # fixed: the identified T (the paper); rls: adaptive.AdaptiveGradient
+    rls: RlsSettings = RlsSettings()
 
     @property
     def n_outputs(self) -> int:
@@ -87,6 +96,10 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
     if not isinstance(d, dict):
         raise ConfigError(f"controller config {path}: expected a mapping of sections")
     apply_dotted(d, overrides, str(path), "config_overrides")
+    for dotted, why in RETIRED_KEYS.items():
+        section, key = dotted.split(".")
+        if isinstance(d.get(section), dict) and key in d[section]:
+            raise ConfigError(f"{path}: {dotted} is no longer read: {why}; remove it")
     g = lambda *a, **k: _get(d, *a, path=path, **k)  # noqa: E731
     try:
         window = WindowSpec(g("window.start_deg", lo=0, hi=360), g("window.end_deg", lo=0, hi=360),
@@ -98,9 +111,24 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
     if len(zh) != 2 or zh[1] < zh[0]:
         raise ConfigError(f"{path}: outputs.bpf_harmonics={zh}: need [first, last] with last >= first")
     try:
-        limits = SafetyLimits(np.deg2rad(g("safety.max_twist_deg", lo=0)), g("safety.max_torque_nm", lo=0),
-                              g("safety.max_cost_increase", lo=1), g("safety.max_halvings", kind=int, lo=0, hi=30))
+        limits = SafetyLimits(np.deg2rad(g("safety.max_twist_deg", lo=0)), g("safety.max_torque_nm", lo=0))
     except SafetyError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    step_control = g("trust_region.step_control", kind=str)
+    if step_control not in ("trust_region", "paper"):
+        raise ConfigError(f"{path}: trust_region.step_control={step_control!r}: allowed 'trust_region', 'paper'")
+    try:
+        trust = TrustRegion(np.deg2rad(g("trust_region.initial_radius_deg", lo=1e-9, hi=10)),
+                            np.deg2rad(g("trust_region.max_radius_deg", lo=1e-9, hi=10)),
+                            g("trust_region.accept_ratio", lo=0, hi=1), g("trust_region.shrink_ratio", lo=0, hi=1),
+                            g("trust_region.expand_ratio", lo=0, hi=1), g("trust_region.shrink_factor", lo=1e-6, hi=1))
+        update = g("adaptive.gradient_update", kind=str)
+        if update not in GRADIENT_UPDATES:
+            raise ConfigError(f"{path}: adaptive.gradient_update={update!r}: allowed {', '.join(GRADIENT_UPDATES)}")
+        rls = RlsSettings(g("adaptive.forgetting", lo=0.5, hi=1), 1.0 / np.deg2rad(g("adaptive.prior_step_deg", lo=1e-6, hi=10)) ** 2,
+                          np.deg2rad(g("adaptive.min_step_deg", lo=1e-9, hi=10)),
+                          g("adaptive.max_relative_change", lo=1e-9, hi=100), g("adaptive.max_condition", lo=1, hi=1e300))
+    except (TrustRegionError, AdaptiveError) as exc:
         raise ConfigError(f"{path}: {exc}") from None
     design = DatabaseDesign(window.n_controls, tuple(np.deg2rad(g("identification.amplitudes_deg", kind=list, lo=1e-6, hi=5))),
                             g("identification.n_combined", kind=int, lo=0, hi=1000),
@@ -115,7 +143,7 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
         g("convergence.dj_tol_rel", lo=1e-15), g("convergence.max_steps", kind=int, lo=1, hi=10000), limits,
         g("identification.degree", kind=int, lo=1, hi=6), design, Path(g("identification.database", kind=str)),
         bool(g("inverse.include_baseline_residual", kind=bool)), model, str(path),
-        _observers_file(d, path))
+        _observers_file(d, path), trust if step_control == "trust_region" else None, update, rls)
 
 
 def _observers_file(d, path) -> str:
@@ -129,9 +157,13 @@ def _observers_file(d, path) -> str:
 
 
 def make_controller(cfg: ControllerConfig, gradient_model, inverse=None, u0=None):
-    """A Controller with the configured weights, tolerances and limits."""
+    """A Controller with the configured weights, tolerances, limits, step control and gradient update."""
+    from .adaptive import AdaptiveGradient
     from .multicyclic import Controller
+    if cfg.gradient_update == "rls":
+        gradient_model = AdaptiveGradient(gradient_model, cfg.window.n_controls, cfg.rls)
     wz = cfg.wz[0] if cfg.wz.size == 1 else cfg.wz
     wu = cfg.wu[0] if cfg.wu.size == 1 else cfg.wu
     return Controller(gradient_model, wz, wu, n_outputs=cfg.n_outputs, u0=u0, window=cfg.window, limits=cfg.limits,
-                      du_tol_rad=cfg.du_tol_rad, dj_tol_rel=cfg.dj_tol_rel, inverse=inverse)
+                      du_tol_rad=cfg.du_tol_rad, dj_tol_rel=cfg.dj_tol_rel, inverse=inverse,
+                      trust_region=cfg.trust_region)

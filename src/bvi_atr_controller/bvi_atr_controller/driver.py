@@ -44,11 +44,13 @@ def ensure_database(cfg, evaluate, plant_key: str, path=None, progress=None) -> 
 def closed_loop(controller, evaluate, max_steps: int, log=None):
     """Apply u, measure z = evaluate(u), step the controller, until converged or max_steps; list of StepResult."""
     history = []
-    for _ in range(max_steps):
-        r = controller.step(evaluate(controller.u.copy()))
+    for n in range(max_steps):
+        r = controller.step(evaluate(controller.u.copy()), last=n + 1 == max_steps)
         history.append(r)
         if log:
-            log(f"step {r.control_step:3d} J={r.cost:12.6g} |du|={r.du_norm_rad:9.3g} rad state={r.state} {r.message}")
+            log(f"step {r.control_step:3d} J={r.cost:12.6g} (z'Wz z {r.cost_output:.6g}, u'Wu u {r.cost_control:.6g}, "
+                f"ratio {r.cost_ratio:.3g}, next predicted {r.predicted_cost:.6g}) |du|={r.du_norm_rad:9.3g} rad "
+                f"state={r.state} {r.message}")
         if r.converged:
             break
     return history
@@ -59,7 +61,8 @@ def write_results(out, history, model, db, names):
     out.mkdir(parents=True, exist_ok=True)
     u = np.array([r.u_rad for r in history])
     z = np.array([r.z_db for r in history])
-    arrays = dict(u_rad=u, z_db=z, cost=np.array([r.cost for r in history]),
+    arrays = dict(u_rad=u, z_db=z, **{k: np.array([getattr(r, k) for r in history]) for k in (
+                  "cost", "cost_output", "cost_control", "predicted_cost", "cost_ratio", "best_cost", "trust_radius_rad")},
                   step_compute_s=np.array([r.step_compute_s for r in history]), r2=model.r2,
                   gradient_at_final=model.gradient(history[-1].u_rad))
     if history[-1].torque_nm is not None:
@@ -67,7 +70,7 @@ def write_results(out, history, model, db, names):
     np.savez(out / "controller_history.npz", **arrays)
     summary = {"steps": len(history), "converged": bool(history[-1].converged), "final_state": history[-1].state,
                "u_final_deg": dict(zip(names, np.rad2deg(history[-1].u_rad).round(5).tolist())),
-               "cost_first": history[0].cost, "cost_final": history[-1].cost,
+               "cost_first": history[0].cost, "cost_final": history[-1].cost, "cost_best": history[-1].best_cost,
                "z_first_db": z[0].round(3).tolist(), "z_final_db": z[-1].round(3).tolist(),
                "median_step_compute_s": float(np.median(arrays["step_compute_s"])),
                "r2_min": float(np.nanmin(model.r2)), "combined_rms_db": model.combined_rms_db,

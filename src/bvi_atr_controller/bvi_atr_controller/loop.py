@@ -5,7 +5,8 @@ measurement, when the loop has finished, when it faults. The controller node onl
   is the one in force and at least `settling_revolutions` revolutions of it came before.
 - Each measurement gives one Eq. (6) step, whose command is sent; the step that converges, or the last
   one allowed (max_steps), is measured once more under its own command (FINISHED), so the result is the
-  settled rotor under the final command.
+  settled rotor under the final command. The last allowed step commands the best measured point, not an
+  untried step (Controller.step(last=True)).
 - A rejected measurement keeps the command in force; `max_rejections` in a row fault the loop.
 """
 from dataclasses import dataclass
@@ -77,10 +78,12 @@ class ClosedLoop:
             return [LoopEvent(ControlState.FINISHED, f"final measurement at revolution {rev.revolution}: J {j:.6g}, "
                                                      f"BVISPL {rev.bvispl_db:.2f} dB", z_db=z, cost=j,
                               log=f"finished: J {j:.6g}, BVISPL {rev.bvispl_db:.2f} dB at revolution {rev.revolution}")]
-        result = ctrl.step(z)
+        result = ctrl.step(z, last=ctrl.step_index + 1 >= self.max_steps)  # the last step commands the best point
         done = result.converged or result.control_step >= self.max_steps
-        log = (f"control step {result.control_step} at revolution {rev.revolution}: J {result.cost:.6g}, "
-               f"BVISPL {rev.bvispl_db:.2f} dB, |du| {result.du_norm_rad:.3g} rad, {result.state}: {result.message}")
+        log = (f"control step {result.control_step} at revolution {rev.revolution}: J {result.cost:.6g} "
+               f"(z'Wz z {result.cost_output:.6g} + u'Wu u {result.cost_control:.6g}; measured/predicted decrease "
+               f"{result.cost_ratio:.3g}; next predicted {result.predicted_cost:.6g}), BVISPL {rev.bvispl_db:.2f} dB, "
+               f"|du| {result.du_norm_rad:.3g} rad, {result.state}: {result.message}")
         state = result.state if not done or result.converged else ControlState.STEP_LIMIT
         events = [LoopEvent(state, result.message, result=result, log=log)]
         if result.rejected:

@@ -12,6 +12,7 @@ import numpy as np
 from .harmonics import WindowSpec, basis, check_u, coordinate_matrix
 from .safety import SafetyError, SafetyLimits, check_output, feasible_fraction
 from .states import ControlState
+from .trust_region import TrustRegion, bounded_step, model_terms, predicted_cost, reduction_ratio
 
 
 class ControlError(ValueError):
@@ -81,8 +82,15 @@ class StepResult:
     state: str  # a states.ControlState
     message: str
     limited: bool = False
-    step_halved: bool = False
+    step_undone: bool = False  # the measured J missed the predicted decrease: back to the best point, shorter step
     rejected: bool = False
+    cost_output: float = np.nan  # z'Wz z of the received z
+    cost_control: float = np.nan  # u'Wu u of the command it was measured with
+    predicted_cost: float = np.nan  # J the model predicts at the new command
+    cost_ratio: float = np.nan  # measured / predicted J decrease of the step just judged (NaN: first step)
+    best_cost: float = np.nan  # J of the best measured point, where the next step starts
+    trust_radius_rad: float = np.inf  # radius on ||u_next - u_best|| (inf: the paper's unbounded Eq. 6 step)
+    gradient_updated: bool = False  # the adaptive T took this measurement
     step_compute_s: float = 0.0
     du_norm_rad: float = np.nan
     cost_change_rel: float = np.nan
@@ -91,12 +99,26 @@ class StepResult:
     gradient: np.ndarray = field(default=None, repr=False)
 
 
+@dataclass(frozen=True)
+class _Trial:
+    predicted_cost: float  # the model's J at the command
+    length_rad: float  # ||command - best point||
+    on_boundary: bool  # the step was cut by the trust radius or a safety limit
+
+
 class Controller:
-    """Stateful multicyclic controller: step(z) -> StepResult, once per revolution."""
+    """Stateful multicyclic controller: step(z) -> StepResult, once per revolution.
+
+    trust_region=None is the paper's law: every measurement is the new reference and the next command is the
+    full Eq. (6) step. With a TrustRegion the step starts at the best measured point, is bounded by the
+    radius, and a measured J that misses the predicted decrease undoes the step (trust_region.py). A
+    gradient model with an `observe` method (adaptive.AdaptiveGradient) is updated from every measured pair.
+    """
 
     def __init__(self, gradient_model, wz=1.0, wu=0.0, *, n_outputs=None, u0=None,
                  window: WindowSpec = WindowSpec(), limits: SafetyLimits = SafetyLimits(),
-                 du_tol_rad: float = 1e-5, dj_tol_rel: float = 1e-3, inverse=None):
+                 du_tol_rad: float = 1e-5, dj_tol_rel: float = 1e-3, inverse=None,
+                 trust_region: TrustRegion = None):
         self.model = ConstantGradient(gradient_model) if isinstance(gradient_model, np.ndarray) else gradient_model
         self.window = window
         self.n_u = window.n_controls
@@ -122,10 +144,20 @@ class Controller:
             rows.append(inverse.modal_increment_matrix)
         self._twist_matrix = np.vstack(rows)
         self.u = np.zeros(self.n_u) if u0 is None else check_u(u0, window).copy()
+        self.trust = trust_region
+        self._restart()
+
+    def _restart(self):
         self.step_index = 0
-        self._ref = None  # (u, z, J) of the last accepted measurement
-        self._halvings = 0
+        self._best = None  # (u, z, J) of the best measured point (with trust_region None: the last one)
+        self._last = None  # (u, z) of the last measurement (the adaptive update's pair)
+        self._pending = None  # _Trial of the command in force
+        self.radius = np.inf if self.trust is None else self.trust.initial_radius_rad
         self._torque = self._torque_of(self.u)
+
+    @property
+    def adaptive(self) -> bool:
+        return hasattr(self.model, "observe")
 
     # --- helpers ---
     def _twist_samples(self, u):
@@ -171,54 +203,90 @@ class Controller:
                           step_compute_s=time.perf_counter() - t_start, **kw)
 
     # --- the step ---
-    def step(self, z_db) -> StepResult:
-        """Take the output measured with the command in force, return the next command."""
+    def step(self, z_db, last: bool = False) -> StepResult:
+        """Take the output measured with the command in force, return the next command. last=True: the loop
+        allows no further measurement, so the command is the best measured point, not a new trial."""
         t_start = time.perf_counter()
         self.step_index += 1
         z, why = check_output(z_db, self.n_z)
         if z is None:
             return self._result(t_start, z_db=np.full(self.n_z, np.nan), cost=np.nan, state=ControlState.REJECTED,
                                 message=why + "; last command stays in force", rejected=True)
-        j_now = cost(z, self.u, self.wz, self.wu)
-        ref = self._ref
-        if ref is not None and j_now > self.limits.max_cost_increase * ref[2] and self._halvings < self.limits.max_halvings:
-            self._halvings += 1
-            self.u = ref[0] + 0.5 * (self.u - ref[0])
-            return self._result(t_start, z_db=z, cost=j_now, state=ControlState.HALVING, step_halved=True,
-                                message=f"J rose from {ref[2]:.6g} to {j_now:.6g} (> {self.limits.max_cost_increase} x): "
-                                        f"step halved (halving {self._halvings} of {self.limits.max_halvings})")
-        msgs = []
-        if ref is not None and j_now > self.limits.max_cost_increase * ref[2]:
-            msgs.append(f"J rose to {j_now:.6g} after {self._halvings} halvings: accepted")
-        dj_rel = np.nan if ref is None else abs(j_now - ref[2]) / max(abs(ref[2]), 1e-300)
-        self._ref, self._halvings = (self.u.copy(), z, j_now), 0
-        t_matrix = np.asarray(self.model.gradient(self.u), dtype=float)
+        u_now = self.u.copy()
+        j_now = cost(z, u_now, self.wz, self.wu)
+        parts = dict(cost_output=float(z @ self.wz @ z), cost_control=float(u_now @ self.wu @ u_now))
+        msgs, updated = [], False
+        if self.adaptive and self._last is not None:
+            updated, note = self.model.observe(*self._last, u_now, z, self.wz, self.wu)
+            msgs.append(note)
+        self._last = (u_now, z)
+        best, pending = self._best, self._pending
+        dj_rel = np.nan if best is None else abs(j_now - best[2]) / max(abs(best[2]), 1e-300)
+        rho, undone = np.nan, False
+        if best is None or self.trust is None:
+            self._best = (u_now, z, j_now)
+        else:
+            rho = reduction_ratio(best[2], j_now, pending.predicted_cost)
+            tr = self.trust
+            accept = rho >= tr.accept_ratio if np.isfinite(rho) else j_now <= best[2]
+            if not (np.isfinite(rho) and rho >= tr.shrink_ratio):
+                self.radius = max(tr.shrink_factor * pending.length_rad, 1e-300)
+            elif rho > tr.expand_ratio and pending.on_boundary:
+                self.radius = min(2.0 * self.radius, tr.max_radius_rad)
+            if accept:
+                self._best = (u_now, z, j_now)
+            else:
+                undone = True
+                msgs.append(f"step undone: J {j_now:.6g} measured, {pending.predicted_cost:.6g} predicted from the best "
+                            f"point's {best[2]:.6g} (ratio {rho:.3g} < {tr.accept_ratio:g}); trust radius "
+                            f"{np.rad2deg(self.radius):.4g} deg")
+        u_b, z_b, j_b = self._best
+        t_matrix = np.asarray(self.model.gradient(u_b), dtype=float)
+        common = dict(z_db=z, cost=j_now, cost_ratio=rho, best_cost=j_b, gradient_updated=bool(updated),
+                      step_undone=undone, **parts)
         if t_matrix.shape != (self.n_z, self.n_u) or not np.all(np.isfinite(t_matrix)):
-            return self._result(t_start, z_db=z, cost=j_now, state=ControlState.FAULT,
+            return self._result(t_start, state=ControlState.FAULT, **common,
                                 message=f"gradient model returned shape {t_matrix.shape} or non-finite values; "
                                         "last command stays in force")
-        u_law = update(self.u, z, t_matrix, self.wz, self.wu)
-        try:
-            u_new, lim_msg = self.limit_step(self._feasible_start(self.u), u_law)
-        except SafetyError as exc:
-            return self._result(t_start, z_db=z, cost=j_now, state=ControlState.FAULT, message=f"{exc}; last command stays in force")
+        g, h = model_terms(u_b, z_b, t_matrix, self.wz, self.wu)
+        stationary = self.trust is not None and self.radius < self.du_tol_rad
+        if last or stationary:
+            u_new, lim_msg, on_boundary = u_b.copy(), "", False
+            msgs.append("trust radius below du_tol: the best measured point is kept" if stationary else
+                        f"last step: the best measured point (J {j_b:.6g}) is commanded")
+        else:
+            try:
+                du_law, on_boundary = (bounded_step(g, h, self.radius) if self.trust is not None
+                                       else (-np.linalg.solve(h, g), False))
+                u_new, lim_msg = self.limit_step(self._feasible_start(u_b), u_b + du_law)
+            except np.linalg.LinAlgError:
+                return self._result(t_start, state=ControlState.FAULT, **common,
+                                    message="T'Wz T + Wu is singular: add control weight Wu or check T; "
+                                            "last command stays in force")
+            except SafetyError as exc:
+                return self._result(t_start, state=ControlState.FAULT, **common,
+                                    message=f"{exc}; last command stays in force")
         if lim_msg:
             msgs.append(lim_msg)
-        du = float(np.linalg.norm(u_new - self.u))
-        converged = du < self.du_tol_rad and dj_rel < self.dj_tol_rel
+        step_rad = u_new - u_b
+        j_pred = predicted_cost(j_b, g, h, step_rad)
+        self._pending = _Trial(j_pred, float(np.linalg.norm(step_rad)), bool(on_boundary or lim_msg))
+        du = float(np.linalg.norm(u_new - u_now))
+        converged = stationary or (not undone and du < self.du_tol_rad and dj_rel < self.dj_tol_rel)
         self.u = u_new
-        return self._result(t_start, z_db=z, cost=j_now, converged=bool(converged),
-                            state=ControlState.CONVERGED if converged else ControlState.CONTROLLING,
-                            message="; ".join(msgs) or "ok",
-                            limited=bool(lim_msg), du_norm_rad=du, cost_change_rel=float(dj_rel), gradient=t_matrix)
+        return self._result(t_start, converged=bool(converged),
+                            state=(ControlState.CONVERGED if converged else
+                                   ControlState.STEP_UNDONE if undone else ControlState.CONTROLLING),
+                            message="; ".join(m for m in msgs if m) or "ok", limited=bool(lim_msg), du_norm_rad=du,
+                            cost_change_rel=float(dj_rel), gradient=t_matrix, predicted_cost=j_pred,
+                            trust_radius_rad=np.inf if self.trust is None else self.radius, **common)
 
     def reset(self, u0=None, gradient_model=None):
         """Start again from u0 (default 0), optionally with a new gradient model (re-identified T)."""
         if gradient_model is not None:
             self.model = ConstantGradient(gradient_model) if isinstance(gradient_model, np.ndarray) else gradient_model
         self.u = np.zeros(self.n_u) if u0 is None else check_u(u0, self.window).copy()
-        self.step_index, self._ref, self._halvings = 0, None, 0
-        self._torque = self._torque_of(self.u)
+        self._restart()
 
     @property
     def torque_nm(self):

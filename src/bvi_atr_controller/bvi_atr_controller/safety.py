@@ -14,18 +14,12 @@ class SafetyLimits:
 
     max_twist_rad: float = np.deg2rad(1.0)  # peak |increment| of each torsional coordinate (free modes too, with an inverse)
     max_torque_nm: float = np.inf  # peak |torque| of each actuator over the revolution
-    max_cost_increase: float = 1.5  # J_n > factor * J_{n-1} -> the step is halved
-    max_halvings: int = 4
 
     def __post_init__(self):
         for name in ("max_twist_rad", "max_torque_nm"):
             v = getattr(self, name)
             if not v > 0.0:
                 raise SafetyError(f"safety.{name}={v}: must be > 0 (inf disables)")
-        if not self.max_cost_increase >= 1.0:
-            raise SafetyError(f"safety.max_cost_increase={self.max_cost_increase}: must be >= 1")
-        if not 0 <= self.max_halvings <= 30:
-            raise SafetyError(f"safety.max_halvings={self.max_halvings}: allowed 0..30")
 
 
 def check_output(z, n_expected: int):

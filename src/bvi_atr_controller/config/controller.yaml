@@ -16,8 +16,21 @@ convergence:
 safety:
   max_twist_deg: 1.0          # peak |increment| of every torsion coordinate (free higher modes too, via the inverse)
   max_torque_nm: 300.0        # peak |torque| per actuator; no published value: the paper's Table 2 u needs about 120 N m (hart2 cases)
-  max_cost_increase: 1.5      # a measured J above this factor x the previous one halves the step
-  max_halvings: 4
+trust_region:                 # step control (trust_region.py; Nocedal & Wright Alg. 4.1); step_control: paper = the unbounded Eq. 6 step
+  step_control: trust_region
+  initial_radius_deg: 0.2     # ||u_n - u_best|| (2-norm of the 8 coefficients); choice: the identification amplitude, where T was measured
+  max_radius_deg: 1.0         # the twist limit
+  accept_ratio: 0.1           # measured / predicted J decrease below this: the step is undone (back to the best point)
+  shrink_ratio: 0.25          # below this: radius = shrink_factor x the step
+  expand_ratio: 0.75          # above this with the step on the radius: radius doubled
+  shrink_factor: 0.25
+adaptive:                     # online update of T from the loop's measurements (adaptive.py)
+  gradient_update: rls        # rls: T = T_identified + C, C by recursive least squares; fixed: the identified T (the paper)
+  forgetting: 0.9             # a measurement's weight falls to 1/e after 10 steps
+  prior_step_deg: 0.05        # P0 = I / this^2: a step much larger than it fits its secant dz = T du almost exactly
+  min_step_deg: 0.005         # smaller steps do not update T (solver noise ~0.05 dB would dominate the secant)
+  max_relative_change: 1.0    # |C| <= this x |T_identified| (Frobenius), else the update is rejected
+  max_condition: 1.0e12       # of T'Wz T + Wu, else the update is rejected
 identification:
   degree: 2                   # least-squares polynomial degree of each z_i in each u_j
   amplitudes_deg: [0.1, 0.2]  # each input alone at +- these amplitudes
