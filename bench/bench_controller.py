@@ -46,11 +46,14 @@ def run(quick: bool = False):
     rows.append(dict(name="inverse set-up (LU of free modes + 8 basis solves)", value=1e3 * (time.perf_counter() - t),
                      unit="ms", note=f"once per baseline operator; N_psi=180, {n_modes} torsion modes"))
     repeats = 200 if quick else 2000
-    ctrl = make_controller(cfg, model, inv)
-    z = plant(ctrl.u)
-    rows.append(dict(name="control step (Controller.step incl. inverse torques)",
-                     value=1e3 * _median_s(lambda: ctrl.step(z), repeats), unit="ms",
-                     note=f"median of {repeats}; target < 1 ms (paper: < 100 ms on one 1.7 GHz core)"))
+    paper = load_config(overrides={"trust_region.step_control": "paper", "adaptive.gradient_update": "fixed"})
+    for label, c in (("trust region + adaptive T (default)", cfg), ("paper's law, fixed T", paper)):
+        ctrl = make_controller(c, model, inv)
+        ctrl.step(plant(ctrl.u))  # one step taken: the loop's state from then on (best point, RLS pair)
+        z = plant(ctrl.u)
+        rows.append(dict(name=f"control step (Controller.step incl. inverse torques), {label}",
+                         value=1e3 * _median_s(lambda: ctrl.step(z), repeats), unit="ms",
+                         note=f"median of {repeats}; target < 1 ms (paper: < 100 ms on one 1.7 GHz core)"))
     u = np.deg2rad([-0.229, 0.001, 0.024, 0.035, 0.144, -0.048, 0.042, -0.002])
     rows.append(dict(name="gradient T from polynomials", value=1e6 * _median_s(lambda: model.gradient(u), repeats),
                      unit="us", note="12 x 8, degree 2"))

@@ -372,8 +372,8 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     if last:
         out["final_bvispl_db"], out["final_oaspl_db"] = last[-1].bvispl_db[0], last[-1].oaspl_db[0]
     out["cost_history"] = [float(s.cost) for s in steps]
-    out["steps"] = [{k: (str(getattr(s, k)) if k == "state" else float(getattr(s, k))) for k in STEP_FIELDS}
-                    for s in steps]
+    kind = {"state": str, "control_step": int}
+    out["steps"] = [{k: kind.get(k, float)(getattr(s, k)) for k in STEP_FIELDS} for s in steps]
     out["u_history_deg"] = [np.rad2deg(np.asarray(s.u_rad)).round(5).tolist() for s in steps]
     out["step_compute_s"] = [float(s.step_compute_s) for s in steps]
     final_status = [s for s in monitor.status if s.state == ControlState.FINISHED]

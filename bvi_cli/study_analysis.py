@@ -74,7 +74,8 @@ def analyse_bag(bag) -> dict:
     steps = [s for s in run["status"] if s["state"] in STEP_STATES]
     out["control_steps"] = len(steps)
     out["step_compute_s"] = [float(s["step_compute_s"]) for s in steps]
-    out["steps"] = [{k: (s.get(k, "") if k == "state" else float(s.get(k, np.nan))) for k in STEP_FIELDS} for s in steps]
+    out["steps"] = [{k: (s.get(k, "") if k == "state" else int(s.get(k, 0)) if k == "control_step" else
+                         float(s.get(k, np.nan))) for k in STEP_FIELDS} for s in steps]
     out["cost_history"] = [float(s["cost"]) for s in run["status"]
                            if s["state"] not in BEFORE_LOOP | {ControlState.FAULT}]
     final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)
