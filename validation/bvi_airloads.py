@@ -6,7 +6,7 @@ azimuth per side, share of the >= 7/rev energy above 45/rev, mean) and the BVISP
 plane 2.3 m below the hub, as JSON. --set applies case-file overrides (dotted section.field=value), for
 the convergence study (e.g. --set sections.inflow_substeps=8). About 7-10 min per case on 2 cores.
 
-    .venv/bin/python validation/bvi_airloads.py [--gust] [--case FILE] [--set KEY=VALUE ...] [--tag NAME] [--work DIR]
+    .venv/bin/python validation/bvi_airloads.py [--gust | --paper] [--case FILE] [--set KEY=VALUE ...] [--tag NAME] [--work DIR]
 """
 import argparse
 import json
@@ -44,14 +44,18 @@ def main(argv=None) -> int:
     ap.add_argument("--tag", default="default")
     ap.add_argument("--work", type=Path, default=ROOT / "cache" / "bvi_airloads")
     ap.add_argument("--no-noise", action="store_true", help="skip the noise plane")
-    ap.add_argument("--gust", action="store_true", help="the BVI airload model of docs/AIRLOADS.md (GUST_AIRLOADS)")
+    ap.add_argument("--gust", action="store_true", help="the BVI airload model of docs/AIRLOADS.md (GUST_AIRLOADS, the default)")
+    ap.add_argument("--paper", action="store_true", help="the paper's airload model (PAPER_AIRLOADS)")
     a = ap.parse_args(argv)
     from bvi_rotor_sim.bvi_content import bvi_content
     from bvi_rotor_sim.inflow import make_inflow
     from bvi_rotor_sim.solver import solve_rotor
-    from bvi_rotor_sim.case import GUST_AIRLOADS
+    from bvi_rotor_sim.case import GUST_AIRLOADS, PAPER_AIRLOADS
+    if a.gust and a.paper:
+        ap.error("--gust and --paper exclude each other")
     case = load(a.case, a.set)
-    case = case.replace(**GUST_AIRLOADS) if a.gust else case  # --gust overrides --set keys of the same fields
+    # --gust / --paper override --set keys of the same fields
+    case = case.replace(**GUST_AIRLOADS) if a.gust else case.replace(**PAPER_AIRLOADS) if a.paper else case
     a.work.mkdir(parents=True, exist_ok=True)
     path = a.work / f"{a.tag}.pkl"
     if path.exists():

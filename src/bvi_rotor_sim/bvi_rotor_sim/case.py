@@ -81,13 +81,11 @@ _OPTIONAL = [
     ("hhc.phase_deg", "hhc_phase_deg", "float", 0.0, 360.0, 0.0),
     # How the wake-induced velocity enters the sectional loads (AeroelasticBlade.set_inflow): 'indicial'
     # (circulatory only, Wagner-lagged, chordwise-averaged gust from the free wake) or 'quasi_steady' (the
-    # paper's Greenberg with C = 1 and apparent mass on the induced velocity). 'indicial' is the physical one
-    # (a gust is no motion of the section: quasi-steady + apparent mass rises with frequency where the gust
-    # response falls, Sears) and brings the default case's BVI loads to the measured level (docs/AIRLOADS.md).
-    # Choice: 'quasi_steady' stays the default until the controller copes with the corrected loads: measured,
-    # the quick closed loop then raised J (35.7e3 -> 41.0e3) and the quick study's twist difference exceeded
-    # 1 deg (the adaptive-controller issue). GUST_AIRLOADS switches the whole model on.
-    ("aero.gust_model", "gust_model", "str", None, None, "quasi_steady"),
+    # paper's Greenberg with C = 1 and apparent mass on the induced velocity). Choice: 'indicial', because
+    # a gust is no motion of the section: quasi-steady + apparent mass rises with frequency where the gust
+    # response falls (Sears), and overstated the 30-60/rev BVI loads 3-5x (docs/AIRLOADS.md).
+    # PAPER_AIRLOADS gives the paper's model back.
+    ("aero.gust_model", "gust_model", "str", None, None, "indicial"),
     # Free-wake gust (bem/free_wake.py, with gust_model 'indicial'): wake of this age (deg) and older is the
     # gust; younger wake, the blade's own attached near wake, is the lifting-line correction at mid-strip
     # quarter chord. Choice: half the 4-blade spacing, so that every other blade's vortex is a gust.
@@ -102,25 +100,27 @@ _OPTIONAL = [
     # Choice: 4 (about 4x the wake part of a BEM sweep; the section loads use 8).
     ("bem.bc_substeps", "bem_bc_substeps", "int", 1, 64, 4),
     # Vortex core at blade points (bem/settings.py): 'vatistas' (n = 2, smooth) or 'rankine' (the paper's).
-    # With the gust model: Vatistas, growing with age from bem.vortex_core_radius_m (Bhagwat & Leishman,
-    # Squire's parameter a1 = 6.5e-5). Default: the paper's constant Rankine core (see aero.gust_model).
-    ("bem.core_model", "bem_core_model", "str", None, None, "rankine"),
-    ("bem.core_growth", "bem_core_growth", "bool", None, None, False),
+    # Choice: Vatistas, growing with age from bem.vortex_core_radius_m (Bhagwat & Leishman, Squire's
+    # parameter a1 = 6.5e-5).
+    ("bem.core_model", "bem_core_model", "str", None, None, "vatistas"),
+    ("bem.core_growth", "bem_core_growth", "bool", None, None, True),
     # Roll-up of the trailed wake at blade points into one tip vortex from this age (deg; < 0: off). Choice:
     # off. Measured (coarse case, 30 deg): the blades meet the full-strength vortex at the centroid of markers
     # that did not roll up themselves (their self-convection is unchanged), the coupling stops converging
     # (30 passes) and the >= 10/rev peak-to-peak grows to 0.61 / 0.20; without it 6 passes, 0.031 / 0.029.
     ("bem.rollup_age_deg", "bem_rollup_age_deg", "float", -1.0, 360.0, -1.0),
     # Wake convergence against the core: markers' RMS change per iteration (first revolution of age) at most
-    # this fraction of bem.vortex_core_radius_m; with the gust model 0.2: the miss distances then settle to a
-    # fifth of the core that shapes the BVI pulse (5e-3 R alone is 0.83 of a 0.1 c core here). Default 0: off.
-    ("bem.wake_tolerance_core_fraction", "bem_wake_tolerance_core_fraction", "float", 0.0, 10.0, 0.0),
+    # this fraction of bem.vortex_core_radius_m. Choice: 0.2, the miss distances then settle to a fifth of
+    # the core that shapes the BVI pulse (5e-3 R alone is 0.83 of a 0.1 c core here); 0: off.
+    ("bem.wake_tolerance_core_fraction", "bem_wake_tolerance_core_fraction", "float", 0.0, 10.0, 0.2),
 ]
-# The BVI airload model of docs/AIRLOADS.md as RotorCase fields: case.replace(**GUST_AIRLOADS), or the same keys in
-# a case file (aero.gust_model: indicial, bem.core_model: vatistas, bem.core_growth: true,
-# bem.wake_tolerance_core_fraction: 0.2).
+# The BVI airload model of docs/AIRLOADS.md (the default) and the paper's model, as RotorCase fields:
+# case.replace(**PAPER_AIRLOADS), or the same keys in a case file (aero.gust_model: quasi_steady,
+# bem.core_model: rankine, bem.core_growth: false, bem.wake_tolerance_core_fraction: 0).
 GUST_AIRLOADS = dict(gust_model="indicial", bem_core_model="vatistas", bem_core_growth=True,
                      bem_wake_tolerance_core_fraction=0.2)
+PAPER_AIRLOADS = dict(gust_model="quasi_steady", bem_core_model="rankine", bem_core_growth=False,
+                      bem_wake_tolerance_core_fraction=0.0)
 GUST_MODELS = ("indicial", "quasi_steady")
 
 
@@ -180,15 +180,15 @@ class RotorCase:
     hhc_harmonic: int = 3
     hhc_amplitude_deg: float = 0.0
     hhc_phase_deg: float = 0.0
-    gust_model: str = "quasi_steady"
+    gust_model: str = "indicial"
     bem_gust_min_age_deg: float = 45.0
     bem_gust_chordwise_points: int = 4
     bem_inflow_substeps: int = 8
     bem_bc_substeps: int = 4
-    bem_core_model: str = "rankine"
-    bem_core_growth: bool = False
+    bem_core_model: str = "vatistas"
+    bem_core_growth: bool = True
     bem_rollup_age_deg: float = -1.0
-    bem_wake_tolerance_core_fraction: float = 0.0
+    bem_wake_tolerance_core_fraction: float = 0.2
     source: str = "<memory>"
 
     def replace(self, **changes) -> "RotorCase":
