@@ -4,6 +4,8 @@ Stages (config/study.yaml; --quick: config/study_quick.yaml) each run the ROS sy
 (nodes in processes, recorded to <bag_root>/<stage>/), then every bag is analysed and <out>/REPORT.md is
 written with the figures and the paper-vs-ours tables. A stage whose bag holds a study stamp with the same
 input hash (case, stage settings, controller config, code version) is not recomputed; --stage NAME reruns it.
+The stages run <bag_root>/controller.yaml (the study's controller_overrides applied); a stage with
+controller_overrides of its own runs <bag_root>/controller_<stage>.yaml (those applied on top).
 """
 import argparse
 import json
@@ -17,7 +19,7 @@ import yaml
 
 from .processes import ROOT, isolated_env
 from .study_config import (FULL_CONFIG, QUICK_CONFIG, StudyConfigError, apply_overrides, case_text, code_version,
-                           load_study, stage_hash)
+                           controller_path, load_study, stage_hash)
 
 STAMP = "study_stage.json"
 
@@ -31,11 +33,15 @@ def _log(text: str):
     print(f"[study {time.strftime('%H:%M:%S')}] {text}", flush=True)
 
 
-def controller_yaml(cfg) -> str:
-    """The package's controller config with the study's dotted overrides applied (YAML text)."""
+def controller_yaml(cfg, stage=None) -> str:
+    """The package's controller config with the study's dotted overrides applied, then the stage's own
+    (YAML text; a stage without its own is the study-level text, byte for byte)."""
     from bvi_atr_controller.config import DEFAULT_CONFIG
     d = apply_overrides(yaml.safe_load(DEFAULT_CONFIG.read_text()), cfg.controller_overrides, str(cfg.path),
                         f"controller_overrides (on {DEFAULT_CONFIG})")
+    if stage is not None and stage.controller_overrides:
+        apply_overrides(d, stage.controller_overrides, str(cfg.path),
+                        f"stage {stage.name}: controller_overrides (on {DEFAULT_CONFIG})")
     return yaml.safe_dump(d, sort_keys=False)
 
 
@@ -137,21 +143,22 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _prepare(cfg, a, ctrl_text: str, run_case_text: str):
-    """The report folder and the stages' inputs written under the bag root: (out, controller_file)."""
+def _prepare(cfg, a, ctrl_texts: dict, run_case_text: str) -> Path:
+    """The report folder; the stages' inputs written under the bag root (ctrl_texts: stage name -> its
+    controller YAML, in the shared controller.yaml or the stage's own file, controller_path)."""
     if a.out:
         out = Path(a.out).resolve()
         cfg.bag_root = out / "bags"
     else:
         out = (cfg.bag_root / "report") if a.quick else ROOT / "report"
     cfg.bag_root.mkdir(parents=True, exist_ok=True)
-    controller_file = cfg.bag_root / "controller.yaml"
-    controller_file.write_text(ctrl_text)
+    for stage in cfg.stages:
+        controller_path(cfg, stage).write_text(ctrl_texts[stage.name])
     if cfg.case_overrides:  # the stages run this generated case (the report names both files)
         cfg.source_case = cfg.case
         cfg.case = cfg.bag_root / f"case_{cfg.source_case.stem}.yaml"
         cfg.case.write_text(run_case_text)
-    return out, controller_file
+    return out
 
 
 def _kept(a, stage, stamp, digest: str, case_rel: str, inputs: str = None):
@@ -160,7 +167,7 @@ def _kept(a, stage, stamp, digest: str, case_rel: str, inputs: str = None):
     case text, controller config, workers), i.e. only the code changed."""
     finished = bool(stamp) and stamp.get("outcome") == "finished" and stage.name not in a.stage
     same = finished and (stamp.get("hash") == digest or (
-        a.reuse_finished and stamp.get("stage") == stage.__dict__ and stamp.get("case") == case_rel
+        a.reuse_finished and stamp.get("stage") == stage.settings() and stamp.get("case") == case_rel
         and stamp.get("inputs") == inputs))
     if a.report_only:
         return "report only"
@@ -195,11 +202,11 @@ def _run_and_stamp(cfg, stage, bag, controller_file, watcher, env, info: dict):
     except SystemExit as exc:  # SIGTERM: the launches are stopped; report what the other stages have
         _log(f"stage {stage.name}: interrupted ({exc}) after {time.perf_counter() - t0:.0f} s")
         stamp = {"outcome": f"interrupted after {time.perf_counter() - t0:.0f} s", "wall_s": time.perf_counter() - t0,
-                 "stage": stage.__dict__, "hash": info["hash"], "code_version": info["code_version"], "commands": []}
+                 "stage": stage.settings(), "hash": info["hash"], "code_version": info["code_version"], "commands": []}
         if bag.is_dir():
             (bag / STAMP).write_text(json.dumps(stamp, indent=1, default=str))
         return stamp, True
-    result.update(hash=info["hash"], stage=stage.__dict__, wall_s=time.perf_counter() - t0,
+    result.update(hash=info["hash"], stage=stage.settings(), wall_s=time.perf_counter() - t0,
                   code_version=info["code_version"],
                   finished_utc=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()), case=info["case"],
                   inputs=info.get("inputs"))
@@ -220,12 +227,12 @@ def main(argv) -> int:
         cfg = load_study(a.config or (QUICK_CONFIG if a.quick else FULL_CONFIG))
         for name in a.stage:
             cfg.stage(name)
-        ctrl_text = controller_yaml(cfg)
+        ctrl_texts = {stage.name: controller_yaml(cfg, stage) for stage in cfg.stages}
         run_case_text = case_text(cfg)
     except StudyConfigError as exc:
         print(f"study: {exc}", file=sys.stderr)
         return 2
-    out, controller_file = _prepare(cfg, a, ctrl_text, run_case_text)
+    out = _prepare(cfg, a, ctrl_texts, run_case_text)
     code = code_version()
     _log(f"config {_rel(cfg.path)}, case {_rel(cfg.case)}, bags {cfg.bag_root}, report {out}, code version {code}")
     t_study = time.perf_counter()
@@ -235,9 +242,9 @@ def main(argv) -> int:
     try:
         for stage in cfg.stages:
             bag = cfg.bag_root / stage.name
-            digest = stage_hash(cfg, stage, ctrl_text, code, run_case_text)
+            digest = stage_hash(cfg, stage, ctrl_texts[stage.name], code, run_case_text)
             stamp = read_stamp(bag)
-            inputs = stage_hash(cfg, stage, ctrl_text, "", run_case_text)  # everything but the code version
+            inputs = stage_hash(cfg, stage, ctrl_texts[stage.name], "", run_case_text)  # all but the code version
             why = _kept(a, stage, stamp, digest, case_rel, inputs)
             if why:
                 if stamp:
@@ -249,7 +256,7 @@ def main(argv) -> int:
                 continue
             if watcher is None:
                 watcher, env = _watcher()
-            result, interrupted = _run_and_stamp(cfg, stage, bag, controller_file, watcher, env,
+            result, interrupted = _run_and_stamp(cfg, stage, bag, controller_path(cfg, stage), watcher, env,
                                                  {"hash": digest, "code_version": code, "case": case_rel,
                                                   "inputs": inputs})
             stamps[stage.name] = result

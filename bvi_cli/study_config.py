@@ -30,6 +30,15 @@ class Stage:
     spectra: int = 2
     max_steps: int = 0
     timeout_s: float = 3600.0
+    controller_overrides: dict = field(default_factory=dict)  # dotted keys on top of the study-level ones
+
+    def settings(self) -> dict:
+        """The stage's settings as stamped and hashed; without controller_overrides when it has none, so that
+        a stage without them hashes as before the key existed (its finished bags stay reusable)."""
+        d = dict(self.__dict__)
+        if not d["controller_overrides"]:
+            del d["controller_overrides"]
+        return d
 
     @property
     def split(self) -> bool:
@@ -75,7 +84,10 @@ def _stage(d, path, i) -> Stage:
               model=_need(d, "model", where, str),
               identification_model=str(d.get("identification_model", d.get("model"))),
               spectra=int(d.get("spectra", 2)), max_steps=int(d.get("max_steps", 0)),
-              timeout_s=float(d.get("timeout_s", 3600.0)))
+              timeout_s=float(d.get("timeout_s", 3600.0)), controller_overrides=d.get("controller_overrides") or {})
+    if not isinstance(s.controller_overrides, dict):
+        raise StudyConfigError(f"{where} ({s.name}): controller_overrides must be a mapping of dotted keys, "
+                               f"got {s.controller_overrides!r}")
     if s.kind not in KINDS:
         raise StudyConfigError(f"{where} ({s.name}): kind={s.kind!r}, allowed {list(KINDS)}")
     for key in ("model", "identification_model"):
@@ -158,8 +170,15 @@ def case_text(cfg: StudyConfig) -> str:
     return header + yaml.safe_dump(d, sort_keys=False)
 
 
+def controller_path(cfg: StudyConfig, stage: Stage) -> Path:
+    """The controller file a stage runs: its own under the bag root when it has controller_overrides, else
+    the shared <bag_root>/controller.yaml."""
+    return cfg.bag_root / (f"controller_{stage.name}.yaml" if stage.controller_overrides else "controller.yaml")
+
+
 def stage_hash(cfg: StudyConfig, stage: Stage, controller_yaml: str, code: str, case_yaml: str) -> str:
-    """Hash of every input of a stage: case file text, stage settings, controller config, code version."""
-    blob = json.dumps({"case": case_yaml, "stage": stage.__dict__, "workers": cfg.workers,
+    """Hash of every input of a stage: case file text, stage settings, the stage's effective controller
+    config, code version."""
+    blob = json.dumps({"case": case_yaml, "stage": stage.settings(), "workers": cfg.workers,
                        "controller": controller_yaml, "code": code}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]

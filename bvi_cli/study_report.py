@@ -3,6 +3,7 @@ import json
 import os
 import platform
 import time
+from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ from bvi_atr_controller.states import step_line
 from . import study_figures as F
 from .processes import ROOT
 from .study_analysis import HUB_NAMES, U_NAMES, analyse_bag, check_finite
+from .study_config import controller_path
 
 # The paper's Section 4 numbers (Anobile, Bernardini, Gennaretti).
 PAPER = {
@@ -24,9 +26,28 @@ PAPER = {
     "controller_step_s": 0.1,
     "total_wall_s": 7200.0,  # the issue's target, not a paper number
 }
-FIGS = {"control_torsion_only": ("5", "6", "7", "8", "only-torsion rotor (Sec. 4.2)", "Table 2", "4.2 only-torsion"),
-        "control_full": ("9", "10", "11", "12", "complete aeroelastic rotor, T from the only-torsion model (Sec. 4.3)",
-                         "Table 3", "4.3 full")}
+# A closed-loop stage's figure numbers (window, tip torsion, maps, difference maps), title, the paper's table of
+# u, the headline rows' tag and the PAPER entry its numbers are compared with.
+Fig = namedtuple("Fig", "win tip map diff title table tag paper")
+FIGS = {"control_torsion_only": Fig("5", "6", "7", "8", "only-torsion rotor (Sec. 4.2)", "Table 2",
+                                    "4.2 only-torsion", "control_torsion_only"),
+        "control_full": Fig("9", "10", "11", "12",
+                            "complete aeroelastic rotor, T from the only-torsion model (Sec. 4.3)", "Table 3",
+                            "4.3 full", "control_full")}
+# control_full's figure numbers (a suffix would read as a panel, "Fig. 9b"), its own title, tag and files
+FIGS["control_full_paper_law"] = FIGS["control_full"]._replace(title="complete rotor, paper's fixed-T law (Sec. 4.3)",
+                                                               tag="4.3 full, paper's law")
+SIDE_BY_SIDE = ("control_full", "control_full_paper_law")  # Sec. 4.3: our controller vs the paper's law
+
+
+def fig_of(stage) -> Fig:
+    """FIGS' entry of a closed-loop stage; another stage gets its model's Sec. 4.2 / 4.3 entry under its name."""
+    if stage.name in FIGS:
+        return FIGS[stage.name]
+    base = FIGS["control_torsion_only" if stage.model == "torsion_only" else "control_full"]
+    return base._replace(title=f"{base.title}, stage {stage.name}", tag=f"{base.tag} ({stage.name})")
+
+
 # Why our numbers can differ from the paper's (referenced from the flagged rows).
 REASONS = {
     "inflow": "wake model: our periodic free-wake BEM (bvi_rotor_sim.bem) is a different implementation, at "
@@ -92,16 +113,20 @@ def _rel(p):
         return str(p)
 
 
-def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
-    f_win, f_tip, f_map, f_diff, title, table, tag = FIGS[name]
+def _fig_file(no: str, name: str, what: str) -> str:
+    return f"fig{int(no):02d}_{name}_{what}.png"
+
+
+def _stage_sections(name, fig: Fig, a, stamp, out, figs, lines, rows, checks):
+    f_win, f_tip, f_map, f_diff, title, table, tag, paper = fig
     src = _src(stamp, name)
-    p = PAPER[name]
-    figs += F.fig_window(out, a, f_win, f"fig{int(f_win):02d}_{name}_window.png", title)
-    figs += F.fig_tip_torsion(out, a, f_tip, f"fig{int(f_tip):02d}_{name}_tip_torsion.png", title)
+    p = PAPER[paper]
+    figs += F.fig_window(out, a, f_win, _fig_file(f_win, name, "window"), title)
+    figs += F.fig_tip_torsion(out, a, f_tip, _fig_file(f_tip, name, "tip_torsion"), title)
     if "map_uncontrolled" in a["res"]:
-        figs += F.fig_maps(out, a, f_map, f"fig{int(f_map):02d}_{name}_bvispl_maps.png", title)
+        figs += F.fig_maps(out, a, f_map, _fig_file(f_map, name, "bvispl_maps"), title)
     if "map_stats" in a:
-        figs += F.fig_difference(out, a, f_diff, f"fig{int(f_diff):02d}_{name}_difference_maps.png", title)
+        figs += F.fig_difference(out, a, f_diff, _fig_file(f_diff, name, "difference_maps"), title)
     figs += F.fig_mic(out, a, f"{name}_mic_harmonics.png", title)
     figs += F.fig_history(out, a, f"{name}_history.png", title)
     why = "[inflow], [weights]"
@@ -144,7 +169,7 @@ def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
                          f"paper: one 1.7 GHz AMD core; here {platform.machine()}, {os.cpu_count()} shared cores; "
                          f"max {max(a['step_compute_s']):.4f} s", limit=True))
     # Table 2 / 3 side by side
-    paper_u = PAPER["table2_deg" if table == "Table 2" else "table3_deg"]
+    paper_u = _paper_u(fig)
     lines += [f"## {title}", "", f"### {table}: control variables, deg", "",
               "| variable | paper | ours | ours / paper |", "|---|---|---|---|"]
     for n, pv in zip(U_NAMES, paper_u):
@@ -168,6 +193,10 @@ def _stage_sections(name, a, stamp, out, figs, lines, rows, checks):
     checks.append((title, mic_ok, behind_ok, twist_ok))
 
 
+def _paper_u(fig: Fig) -> list:
+    return PAPER["table2_deg" if fig.table == "Table 2" else "table3_deg"]
+
+
 def _identification(cfg, stage, stamp, a, problems):
     """Identification quality of the stage's database (None with a problem line if not found)."""
     import yaml
@@ -182,7 +211,7 @@ def _identification(cfg, stage, stamp, a, problems):
                         "written during the stage (reused from an earlier run?): no identification-quality numbers")
         return None
     try:
-        ctrl = yaml.safe_load((cfg.bag_root / "controller.yaml").read_text())
+        ctrl = yaml.safe_load(controller_path(cfg, stage).read_text())
         return identification_quality(stem, int(ctrl["identification"]["degree"]), a.get("u_final_rad"),
                                       a.get("z_final_db"), ctrl.get("weights", {}).get("wz_per_db2"))
     except Exception as exc:  # named in the report
@@ -208,19 +237,19 @@ def _identification_lines(title, q) -> list:
     return lines + [""]
 
 
-def _findings(analyses, numbers) -> list:
-    """Plain statements derived from the numbers: what matches, what does not, and the evidence for why."""
+def _findings(analyses, numbers, closed: dict = None) -> list:
+    """Plain statements derived from the numbers: what matches, what does not, and the evidence for why.
+    closed: closed-loop stage name -> its Fig (default: the FIGS stages among the analyses)."""
     out = []
     b = analyses.get("baseline_full")
     if b:
         dom = b["uncontrolled"]["dominant_window_harmonics"]
         out.append(f"- Baseline window spectrum: dominant harmonics {dom} (paper 4, 5); Cn M^2 >= 7/rev peak-to-peak "
                    f"{b['uncontrolled']['cn_m2_hf_peak_to_peak']:.4f}.")
-    for name in ("control_torsion_only", "control_full"):
-        a = analyses.get(name)
-        if not a:
-            continue
-        title = FIGS[name][4]
+    closed = closed if closed is not None else {n: FIGS[n] for n in FIGS if n in analyses}
+    for name, fig in closed.items():
+        a = analyses[name]
+        title = fig.title
         u, c = a["uncontrolled"], a["controlled"]
         q = numbers[name].get("identification", {})
         d_mic = c.get("mic_bvispl_db", np.nan) - u.get("mic_bvispl_db", np.nan)
@@ -228,8 +257,7 @@ def _findings(analyses, numbers) -> list:
         line = (f"- {title}: {a['control_steps']} control steps, J {j[0]:.4g} -> {j[-1]:.4g}; " if j else
                 f"- {title}: no control step; ")
         line += (f"controller-mic BVISPL {d_mic:+.2f} dB, tip twist p2p {a['tip_torsion_difference_p2p_deg']:.3f} deg, "
-                 f"|u| {np.linalg.norm(list(a['u_deg'].values())):.4f} deg (paper "
-                 f"{np.linalg.norm(PAPER['table2_deg' if name == 'control_torsion_only' else 'table3_deg']):.3f}).")
+                 f"|u| {_u_norm_deg(a):.4f} deg (paper {np.linalg.norm(_paper_u(fig)):.3f}).")
         if q:
             line += (f" Identification: R^2 min {q['r2_min']:.3f}, superposition rms {q['combined_rms_db']:.3f} dB, "
                      f"||T|| {q['t_norm_db_per_deg']:.2f} dB/deg.")
@@ -253,6 +281,50 @@ def _findings(analyses, numbers) -> list:
         out.append(line)
         out += [f"  - {step_line(row)}" for row in a.get("steps", [])]
     return out
+
+
+def _u_norm_deg(a) -> float:
+    return float(np.linalg.norm(list(a["u_deg"].values())))
+
+
+# The side-by-side table's rows: label, the cell from a closed-loop stage's analysis (KeyError / IndexError: n/a).
+SIDE_ROWS = (
+    ("control steps", lambda a: str(a["control_steps"])),
+    ("J first -> final", lambda a: f"{a['cost_history'][0]:.4g} -> {a['cost_history'][-1]:.4g}"),
+    ("controller-mic BVISPL change (dB)",
+     lambda a: _fmt(a["controlled"]["mic_bvispl_db"] - a["uncontrolled"]["mic_bvispl_db"], 2)),
+    ("plane BVISPL max reduction (dB)", lambda a: _fmt(a["map_stats"]["bvispl_db"]["min_db"], 2)),
+    ("plane BVISPL max increase (dB)", lambda a: _fmt(a["map_stats"]["bvispl_db"]["max_db"], 2)),
+    ("mean BVISPL change behind the rotor, x > R (dB)",
+     lambda a: _fmt(a["map_stats"]["bvispl_db"]["behind_mean_db"], 2)),
+    ("tip twist p2p (deg)", lambda a: _fmt(a["tip_torsion_difference_p2p_deg"], 3, sign=False)),
+    ("2-norm of u (deg)", lambda a: _fmt(_u_norm_deg(a), 4, sign=False)),  # "|u|" would split the cell
+)
+
+
+def _side_cell(name, stamps, analyses, get) -> str:
+    if name not in analyses:
+        return "not run" if name not in stamps else "not analysed"
+    try:
+        return get(analyses[name])
+    except (KeyError, IndexError):
+        return "n/a"
+
+
+def _side_by_side(cfg, stamps, analyses) -> list:
+    """REPORT.md lines: SIDE_BY_SIDE's stages (Sec. 4.3, our controller vs the paper's law) in one table;
+    none when the config has neither stage."""
+    names = [s.name for s in cfg.stages]
+    if not any(n in names for n in SIDE_BY_SIDE):
+        return []
+    laws = "; ".join(f"{n}: {cfg.stage(n).controller_overrides or 'the study controller config'}"
+                     for n in SIDE_BY_SIDE if n in names)
+    lines = ["## Sec. 4.3 side by side: our controller and the paper's law", "",
+             f"Controller overrides per stage ({laws}); docs/CONTROLLER.md.", "",
+             "| quantity | " + " | ".join(SIDE_BY_SIDE) + " |", "|---" * (1 + len(SIDE_BY_SIDE)) + "|"]
+    for label, get in SIDE_ROWS:
+        lines.append(f"| {label} | " + " | ".join(_side_cell(n, stamps, analyses, get) for n in SIDE_BY_SIDE) + " |")
+    return lines + [""]
 
 
 def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -> Path:
@@ -301,19 +373,20 @@ def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -
         rows.append(_row("baseline: controller-mic BVISPL", None, u.get("mic_bvispl_db"), "dB", src, 2, ""))
         rows.append(_row("baseline: controller-mic OASPL", None, u.get("mic_oaspl_db"), "dB", src, 2, ""))
         rows.append(_row("baseline: thrust (trim target 3300 N)", 3300.0, u["thrust_n"], "N", src, 1, ""))
-    for name in ("control_torsion_only", "control_full"):
-        if name in analyses:
-            _stage_sections(name, analyses[name], stamps[name], out, figs, lines, rows, checks)
-            q = _identification(cfg, cfg.stage(name), stamps[name], analyses[name], problems)
-            if q:
-                numbers[name]["identification"] = q
-                lines += _identification_lines(FIGS[name][4], q)
+    closed = {s.name: fig_of(s) for s in cfg.stages if s.kind == "closed_loop" and s.name in analyses}
+    for name, fig in closed.items():
+        _stage_sections(name, fig, analyses[name], stamps[name], out, figs, lines, rows, checks)
+        q = _identification(cfg, cfg.stage(name), stamps[name], analyses[name], problems)
+        if q:
+            numbers[name]["identification"] = q
+            lines += _identification_lines(fig.title, q)
     total = sum(float(s.get("wall_s", 0.0)) for s in stamps.values())
     complete = all(stamps.get(st.name, {}).get("outcome") == "finished" for st in cfg.stages)
     rows.append(_row("total wall time of the stages (target)" + ("" if complete else
                      ": INCOMPLETE, not all stages finished"), PAPER["total_wall_s"], total, "s",
                      "study_stage.json of each bag", 0, "", limit=True))
-    lines = ["## Findings (derived from the numbers)", ""] + _findings(analyses, numbers) + [""] + lines
+    lines = (["## Findings (derived from the numbers)", ""] + _findings(analyses, numbers, closed) + [""]
+             + _side_by_side(cfg, stamps, analyses) + lines)
     md = _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, run_wall_s)
     (out / "REPORT.md").write_text(md)
     (out / "numbers.json").write_text(json.dumps({"stamps": stamps, "numbers": numbers}, indent=1, default=float))

@@ -23,3 +23,12 @@ stages:
     identification_model: torsion_only
     max_steps: 0
     timeout_s: 5400
+  - name: control_full_paper_law # the paper's law (Eq. 6 step, fixed T) beside control_full's trust region + RLS T
+    kind: closed_loop
+    model: full
+    identification_model: torsion_only
+    max_steps: 0
+    timeout_s: 5400
+    controller_overrides:        # this stage only, on top of the study-level controller_overrides
+      trust_region.step_control: paper
+      adaptive.gradient_update: fixed

@@ -17,10 +17,12 @@ import pytest
 
 from bvi_cli import study, study_analysis, study_figures, study_report
 from bvi_cli.study_analysis import HUB_NAMES, U_NAMES, check_finite, dominant_window_harmonics, region_stats
-from bvi_cli.study_config import QUICK_CONFIG, load_study, stage_hash
+from bvi_cli.study_config import QUICK_CONFIG, controller_path, load_study, stage_hash
 from bvi_cli.study_report import PAPER, _findings, _flag, _row
 
-TAGS = {"control_torsion_only": ("4.2 only-torsion", "5", "6", "8"), "control_full": ("4.3 full", "9", "10", "12")}
+TAGS = {"control_torsion_only": ("4.2 only-torsion", "5", "6", "8"), "control_full": ("4.3 full", "9", "10", "12"),
+        "control_full_paper_law": ("4.3 full, paper's law", "9", "10", "12")}
+CLOSED = list(TAGS)  # config/study_quick.yaml's closed-loop stages, in order
 
 
 # --------------------------------------------------------------------------------------------- analyses
@@ -85,15 +87,24 @@ def no_figures(monkeypatch):
             monkeypatch.setattr(study_figures, name, lambda *args, **kw: [])
 
 
-def _report(tmp_path, monkeypatch, analyses, stamps=None, q=None):
-    """write_report on hand-built analyses (bag path -> analysis); returns the REPORT.md text."""
+def _report(tmp_path, monkeypatch, analyses, stamps=None, q=None, degrees=None):
+    """write_report on hand-built analyses (bag path -> analysis); returns the REPORT.md text. Every stage's
+    controller file (the shared one, or its own with controller_overrides) says degree degrees.get(stage, 2);
+    identification_quality's degree argument per call is appended to degrees["read"] when given."""
     cfg = load_study(QUICK_CONFIG)
     cfg.bag_root = tmp_path / "bags"
     cfg.bag_root.mkdir(exist_ok=True)
-    (cfg.bag_root / "controller.yaml").write_text("identification: {degree: 2}\nweights: {wz_per_db2: 1.0}\n")
+    degrees = {} if degrees is None else degrees
+    for stage in cfg.stages:
+        controller_path(cfg, stage).write_text(f"identification: {{degree: {degrees.get(stage.name, 2)}}}\n"
+                                               "weights: {wz_per_db2: 1.0}\n")
     by_bag = {str(cfg.bag_root / name): a for name, a in analyses.items()}
     monkeypatch.setattr(study_report, "analyse_bag", lambda bag: copy.deepcopy(by_bag[str(bag)]))
-    monkeypatch.setattr(study_analysis, "identification_quality", lambda *args, **kw: q or _q())
+
+    def quality(stem, degree, *args, **kw):
+        degrees.setdefault("read", []).append(degree)
+        return q or _q()
+    monkeypatch.setattr(study_analysis, "identification_quality", quality)
     if stamps is None:
         stamps = {name: {"outcome": "finished", "wall_s": 600.0, "commands": [f"python3 bvi.py run ({name})"],
                          "database": "db"} for name in analyses}
@@ -109,6 +120,15 @@ def _headline(text) -> dict:
         assert cells[0] not in rows, f"row listed twice: {cells[0]}"
         rows[cells[0]] = cells
     return rows
+
+
+def _side_table(text) -> dict:
+    """The Sec. 4.3 side-by-side table: quantity -> (control_full cell, control_full_paper_law cell)."""
+    body = text.split("## Sec. 4.3 side by side: our controller and the paper's law")[1].split("\n\n")[2]
+    lines = body.splitlines()
+    assert lines[0] == "| quantity | control_full | control_full_paper_law |"
+    return {cells[0]: tuple(cells[1:]) for cells in
+            ([c.strip() for c in line.strip("|").split(" | ")] for line in lines[2:])}
 
 
 def _checks(text) -> dict:
@@ -174,7 +194,7 @@ def test_report_lists_every_headline_row(tmp_path, monkeypatch, no_figures):
     Mutations: a row dropped (e.g. the OASPL map rows, harmonic 5, the compute row), a stage's rows written
     under the other stage's tag or figure number, a row listed twice."""
     text = _report(tmp_path, monkeypatch, {"baseline_full": _baseline(), "control_torsion_only": _closed(),
-                                           "control_full": _closed(steps=1)})
+                                           "control_full": _closed(steps=1), "control_full_paper_law": _closed()})
     expected = ["baseline: dominant window harmonics of Cn M^2 (Fig. 4b)",
                 "baseline: Cn M^2 >= 7/rev peak-to-peak at 0.87 R (Fig. 3)", "baseline: controller-mic BVISPL",
                 "baseline: controller-mic OASPL", "baseline: thrust (trim target 3300 N)"]
@@ -226,16 +246,16 @@ def test_dominant_harmonics_row(tmp_path, monkeypatch, no_figures, dom, cells):
 
 
 @pytest.mark.parametrize("walls, label, flag", [
-    ((3000.0, 3000.0, 1199.0), "total wall time of the stages (target)", "ok (below)"),
-    ((3000.0, 3000.0, 1200.0), "total wall time of the stages (target)", "**above**"),
+    ((3000.0, 2000.0, 1000.0, 1199.0), "total wall time of the stages (target)", "ok (below)"),
+    ((3000.0, 2000.0, 1000.0, 1200.0), "total wall time of the stages (target)", "**above**"),
 ])
 def test_total_wall_time_against_the_target(tmp_path, monkeypatch, no_figures, walls, label, flag):
     """Total wall time = sum of the stages' wall_s against the 7200 s target, ok strictly below it.
     Mutations: one stage's time left out of the sum, the target compared in minutes, `<` -> `<=`."""
     stamps = {n: {"outcome": "finished", "wall_s": w, "commands": [], "database": "db"}
-              for n, w in zip(("baseline_full", "control_torsion_only", "control_full"), walls)}
+              for n, w in zip(["baseline_full"] + CLOSED, walls)}
     text = _report(tmp_path, monkeypatch, {"baseline_full": _baseline(), "control_torsion_only": _closed(),
-                                           "control_full": _closed()}, stamps)
+                                           "control_full": _closed(), "control_full_paper_law": _closed()}, stamps)
     row = _headline(text)[label]
     assert row[1:3] == ["< 7200", f"+{sum(walls):.0f}"] and row[5] == flag
     assert f"**{sum(walls) / 60:.1f} min**" in text
@@ -297,6 +317,92 @@ def test_table2_lines_ratio_and_norm(tmp_path, monkeypatch, no_figures):
     assert "| phiII_5S | -0.002 | +0.0020 | -1.00 |" in text
     norm_p, norm_o = np.linalg.norm(PAPER["table2_deg"]), np.linalg.norm(list(a["u_deg"].values()))
     assert f"| 2-norm | {norm_p:.3f} | {norm_o:.4f} | {norm_o / norm_p:.2f} |" in text
+
+
+# --------------------------------------------------------------------------------------------- Sec. 4.3 side by side
+
+
+def _paper_law():
+    """control_full_paper_law's analysis: 1 step, mic +1.25 dB, J 80 -> 55.5, plane BVISPL -2.25 / +3.5 dB,
+    +0.3 dB behind the rotor, twist 0.05 deg, |u| = sqrt(8) x 1e-3 rad."""
+    b = _closed(steps=1, d_mic=1.25, behind=0.3, twist=0.05)
+    b["cost_history"] = [80.0, 60.0, 55.5]
+    b["map_stats"]["bvispl_db"].update(min_db=-2.25, max_db=3.5)
+    return b
+
+
+def test_side_by_side_table_of_both_sec43_stages(tmp_path, monkeypatch, no_figures):
+    """The side-by-side table: each row from its own stage's analysis (control_full: 2 steps, mic -4 dB, plane
+    -4 / +0.5 dB, behind -4 dB, twist 0.2 deg, |u| sqrt(8) x 2e-3 rad = 0.3241 deg).
+    Mutations: columns swapped, J final / first swapped, mic change as uncontrolled - controlled, plane min and
+    max swapped, the whole plane's mean for 'behind', |u| in rad, one stage's numbers in both columns."""
+    text = _report(tmp_path, monkeypatch, {"control_full": _closed(), "control_full_paper_law": _paper_law()})
+    assert _side_table(text) == {
+        "control steps": ("2", "1"),
+        "J first -> final": ("100 -> 10", "80 -> 55.5"),
+        "controller-mic BVISPL change (dB)": ("-4.00", "+1.25"),
+        "plane BVISPL max reduction (dB)": ("-4.00", "-2.25"),
+        "plane BVISPL max increase (dB)": ("+0.50", "+3.50"),
+        "mean BVISPL change behind the rotor, x > R (dB)": ("-4.00", "+0.30"),
+        "tip twist p2p (deg)": ("0.200", "0.050"),
+        "2-norm of u (deg)": ("0.3241", "0.1621")}
+    assert ("Controller overrides per stage (control_full: the study controller config; control_full_paper_law: "
+            "{'trust_region.step_control': 'paper', 'adaptive.gradient_update': 'fixed'})") in text
+
+
+def test_side_by_side_reads_not_run_for_a_missing_stage(tmp_path, monkeypatch, no_figures):
+    """The paper-law stage not run: its column reads 'not run' in every row, control_full's keeps its numbers,
+    the stage is 'not run' in the stage table and under Problems; an unfinished one reads 'not analysed'; a
+    number the analysis lacks is 'n/a'. Mutations: the report raising on the missing stage (KeyError), the
+    table dropped, an empty or a copied cell, a missing number breaking the table."""
+    a = _closed()
+    del a["map_stats"]
+    text = _report(tmp_path, monkeypatch, {"control_full": a})
+    table = _side_table(text)
+    assert len(table) == 8 and all(cells[1] == "not run" for cells in table.values())
+    assert table["controller-mic BVISPL change (dB)"] == ("-4.00", "not run")
+    assert table["plane BVISPL max reduction (dB)"] == ("n/a", "not run")
+    assert "| control_full_paper_law | not run | | | | | |" in text
+    assert "- stage control_full_paper_law: not run" in text
+    stamps = {"control_full": {"outcome": "finished", "wall_s": 1.0, "commands": [], "database": "db"},
+              "control_full_paper_law": {"outcome": "timeout after 1800 s", "wall_s": 1800.0}}
+    table = _side_table(_report(tmp_path, monkeypatch, {"control_full": _closed()}, stamps))
+    assert table["control steps"] == ("2", "not analysed")
+
+
+def test_paper_law_stage_gets_its_own_sections(tmp_path, monkeypatch, no_figures):
+    """The paper-law stage is analysed like the other closed-loop stages, under its own title, tag and figure
+    files (control_full's numbers 9-12: fig09_control_full_paper_law_...), against Table 3; its identification
+    reads its own controller file (degree 3 there, 2 in the shared one). Mutations: closed-loop stages still
+    taken from a fixed list (the new stage dropped), its rows under control_full's tag or its figures over
+    control_full's files, Table 2 for it, the shared controller file read for every stage."""
+    names, degrees = [], {"control_full_paper_law": 3}
+    monkeypatch.setattr(study_figures, "fig_window", lambda out, a, no, name, title: names.append(name) or [])
+    text = _report(tmp_path, monkeypatch, {"control_full": _closed(steps=2), "control_full_paper_law": _paper_law()},
+                   degrees=degrees)
+    assert degrees["read"] == [2, 3]
+    assert names == ["fig09_control_full_window.png", "fig09_control_full_paper_law_window.png"]
+    rows = _headline(text)
+    assert rows["4.3 full, paper's law: controller-mic BVISPL change"][2] == "+1.25"
+    assert rows["4.3 full: controller-mic BVISPL change"][2] == "-4.00"
+    assert rows["4.3 full, paper's law: plane BVISPL max increase (Fig. 12)"][1:3] == ["+3.00", "+3.50"]
+    assert "## complete rotor, paper's fixed-T law (Sec. 4.3)" in text
+    assert _checks(text)["complete rotor, paper's fixed-T law (Sec. 4.3)"] == ["**no**", "**no**", "yes"]
+    norm = np.linalg.norm(PAPER["table3_deg"])
+    assert (f"- complete rotor, paper's fixed-T law (Sec. 4.3): 1 control steps, J 80 -> 55.5; controller-mic "
+            f"BVISPL +1.25 dB, tip twist p2p 0.050 deg, |u| 0.1621 deg (paper {norm:.3f}).") in text
+
+
+def test_a_closed_loop_stage_outside_figs_is_reported_under_its_name(tmp_path, monkeypatch, no_figures):
+    """A closed-loop stage FIGS does not know (a user's config) is still analysed, under its model's Sec. 4.2
+    entry and its own name. Mutation: stages outside FIGS skipped or raising KeyError."""
+    cfg = load_study(QUICK_CONFIG)
+    extra = copy.deepcopy(cfg.stage("control_torsion_only"))
+    extra.name = "control_torsion_heavy"
+    fig = study_report.fig_of(extra)
+    assert (fig.win, fig.table, fig.tag) == ("5", "Table 2", "4.2 only-torsion (control_torsion_heavy)")
+    fig = study_report.fig_of(cfg.stage("control_full_paper_law"))
+    assert (fig.win, fig.title) == ("9", "complete rotor, paper's fixed-T law (Sec. 4.3)")
 
 
 # --------------------------------------------------------------------------------------------- done-when
@@ -427,7 +533,7 @@ def _args(*argv):
 
 
 def _stamp_for(stage, digest, outcome="finished", case="case.yaml"):
-    return {"outcome": outcome, "hash": digest, "stage": dict(stage.__dict__), "case": case}
+    return {"outcome": outcome, "hash": digest, "stage": stage.settings(), "case": case}
 
 
 @pytest.mark.parametrize("argv, outcome, same_hash, stage_change, case, why", [
@@ -498,10 +604,11 @@ def fake_study(tmp_path, monkeypatch):
     the invocation number) and returns 'finished', or raises SystemExit (SIGTERM) for the stage in
     `state['stop']`. Returns (run(argv) -> exit code, state with 'ran' per invocation and the stamps the
     report got)."""
-    state = {"ran": [], "reports": [], "stop": None, "invocation": 0}
+    state = {"ran": [], "reports": [], "stop": None, "invocation": 0, "controller_files": {}}
 
     def run_stage(cfg, stage, bag, controller_file, watcher, env):
         state["ran"][-1].append(stage.name)
+        state["controller_files"][stage.name] = controller_file
         bag.mkdir(parents=True)
         (bag / "marker").write_text(str(state["invocation"]))
         if stage.name == state["stop"]:
@@ -548,7 +655,7 @@ def test_resume_skips_finished_and_reruns_invalidated_stages(tmp_path, fake_stud
     a stage's hash depending on another stage's settings, kept stamps left out of the report, a kept
     stage's bag deleted."""
     run, state = fake_study
-    names = ["baseline_full", "control_torsion_only", "control_full"]
+    names = ["baseline_full"] + CLOSED
     assert run() == 0 and state["ran"][-1] == names
     stamp = json.loads((state["bags"] / "control_torsion_only" / study.STAMP).read_text())
     assert stamp["outcome"] == "finished" and stamp["code_version"] == "code1" and len(stamp["hash"]) == 16
@@ -563,6 +670,43 @@ def test_resume_skips_finished_and_reruns_invalidated_stages(tmp_path, fake_stud
     state["code"] = "code2"
     assert run(config=_config_with(tmp_path, control_full=4)) == 0 and state["ran"][-1] == names
     assert run("--reuse-finished", config=_config_with(tmp_path, control_full=4)) == 0 and state["ran"][-1] == []
+
+
+def test_a_stage_with_its_own_overrides_runs_its_own_controller_file(tmp_path, fake_study):
+    """The paper-law stage runs <bag_root>/controller_control_full_paper_law.yaml (the study-level overrides
+    of study_quick.yaml and its own: step_control paper, gradient_update fixed); the others the shared
+    controller.yaml (the package's trust_region / rls, study-level overrides). Its stamp records its
+    overrides, the others' stamps have no such key. Changing only its overrides reruns only it.
+    Mutations: one shared file for every stage, the stage's overrides replacing (not adding to) the study's,
+    its overrides left out of the hash (not rerun) or put into every stage's hash (all rerun), the shared
+    controller text hashed for it."""
+    import yaml
+    run, state = fake_study
+    assert run() == 0
+    files = state["controller_files"]
+    shared, own = state["bags"] / "controller.yaml", state["bags"] / "controller_control_full_paper_law.yaml"
+    assert files == {"baseline_full": shared, "control_torsion_only": shared, "control_full": shared,
+                     "control_full_paper_law": own}
+    d0, d1 = yaml.safe_load(shared.read_text()), yaml.safe_load(own.read_text())
+    assert (d0["trust_region"]["step_control"], d0["adaptive"]["gradient_update"]) == ("trust_region", "rls")
+    assert (d1["trust_region"]["step_control"], d1["adaptive"]["gradient_update"]) == ("paper", "fixed")
+    assert d0["identification"]["n_combined"] == d1["identification"]["n_combined"] == 2
+    assert d0["weights"]["wu_per_rad2"] == d1["weights"]["wu_per_rad2"] == "1.0e8"  # PyYAML reads 1.0e8 as text
+    stamp = study.read_stamp(state["bags"] / "control_full_paper_law")
+    assert stamp["stage"]["controller_overrides"] == {"trust_region.step_control": "paper",
+                                                      "adaptive.gradient_update": "fixed"}
+    cfg = load_study(QUICK_CONFIG)  # the hash covers the file the stage ran, not the shared one
+    case = cfg.case.read_text()
+    assert stamp["hash"] == stage_hash(cfg, cfg.stage("control_full_paper_law"), own.read_text(), "code1", case)
+    assert stamp["inputs"] == stage_hash(cfg, cfg.stage("control_full_paper_law"), own.read_text(), "", case)
+    assert "controller_overrides" not in study.read_stamp(state["bags"] / "control_full")["stage"]
+    d = yaml.safe_load(QUICK_CONFIG.read_text())
+    d["stages"][-1]["controller_overrides"]["adaptive.gradient_update"] = "rls"
+    changed = tmp_path / "study_rls.yaml"
+    changed.write_text(yaml.safe_dump(d))
+    assert run(config=changed) == 0 and state["ran"][-1] == ["control_full_paper_law"]
+    assert yaml.safe_load(own.read_text())["adaptive"]["gradient_update"] == "rls"
+    assert run(config=changed) == 0 and state["ran"][-1] == []
 
 
 def test_stop_in_the_middle_keeps_earlier_outputs(tmp_path, fake_study):
