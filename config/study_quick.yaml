@@ -18,7 +18,7 @@ stages:
     kind: closed_loop
     model: torsion_only
     identification_model: torsion_only
-    max_steps: 3
+    max_steps: 6                 # the trust region may undo a step and then needs more than 3 (demo --quick: 8)
     timeout_s: 1800
   - name: control_full
     kind: closed_loop

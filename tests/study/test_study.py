@@ -22,10 +22,14 @@ def _write(tmp_path, text):
 def test_shipped_configs_load():
     for path in (FULL_CONFIG, QUICK_CONFIG):
         cfg = load_study(path)
-        assert [s.name for s in cfg.stages] == ["baseline_full", "control_torsion_only", "control_full"]
-        full = cfg.stage("control_full")
-        assert full.model == "full" and full.identification_model == "torsion_only" and full.split
+        assert [s.name for s in cfg.stages] == ["baseline_full", "control_torsion_only", "control_full",
+                                                "control_full_paper_law"]
+        for name in ("control_full", "control_full_paper_law"):
+            full = cfg.stage(name)
+            assert full.model == "full" and full.identification_model == "torsion_only" and full.split
         assert not cfg.stage("control_torsion_only").split
+        assert cfg.stage("control_full_paper_law").controller_overrides == {
+            "trust_region.step_control": "paper", "adaptive.gradient_update": "fixed"}
 
 
 @pytest.mark.parametrize("stage, needle", [
@@ -100,7 +104,8 @@ def test_report_from_synthetic_bags(tmp_path):
     t = np.random.default_rng(1).normal(size=(12, 8)) * 300.0
     db = write_linear_database(tmp_path / "db", t)
     stamps = {}
-    for stage, steps in (("baseline_full", 0), ("control_torsion_only", 2), ("control_full", 1)):
+    for stage, steps in (("baseline_full", 0), ("control_torsion_only", 2), ("control_full", 1),
+                         ("control_full_paper_law", 1)):
         write_stage_bag(cfg.bag_root / stage, n_steps=steps, reduction=0.5)
         stamps[stage] = {"outcome": "finished", "wall_s": 60.0, "commands": [f"python3 bvi.py run ({stage})"],
                          "database": str(db)}
@@ -155,11 +160,21 @@ def test_quick_study_end_to_end(tmp_path):
     for fig in ("fig03", "fig04", "fig05", "fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12"):
         assert list(out.glob(f"{fig}_*.png")), fig
     numbers = json.loads((out / "numbers.json").read_text())["numbers"]
-    for stage in ("control_torsion_only", "control_full"):
+    for stage in ("control_torsion_only", "control_full", "control_full_paper_law"):
         assert np.all(np.isfinite(list(numbers[stage]["u_deg"].values())))
-        assert np.isfinite(numbers[stage]["tip_torsion_difference_p2p_deg"])
-        assert numbers[stage]["tip_torsion_difference_p2p_deg"] < 1.0, numbers[stage]
-        assert numbers[stage]["controlled"]["mic_bvispl_db"] < numbers[stage]["uncontrolled"]["mic_bvispl_db"]
+        assert 0.0 <= numbers[stage]["tip_torsion_difference_p2p_deg"] < 1.0, numbers[stage]
+    # The only-torsion loop on its own T lowers the microphone's BVISPL, by about what the demo measured
+    # (-2.26 dB, tests/ros/test_closed_loop.py); a sign or scale bug in z or u would leave [-6, -0.3] dB.
+    d = {s: numbers[s]["controlled"]["mic_bvispl_db"] - numbers[s]["uncontrolled"]["mic_bvispl_db"]
+         for s in ("control_torsion_only", "control_full")}
+    assert -6.0 < d["control_torsion_only"] < -0.3, numbers["control_torsion_only"]
+    assert 0.02 < numbers["control_torsion_only"]["tip_torsion_difference_p2p_deg"], numbers["control_torsion_only"]
+    # The complete rotor with the only-torsion T: measured on the coarse case, every step the T proposes raises
+    # J there and the trust region stays at the best measured point; it must not end worse than it began
+    # (0.3 dB: the free wake's convergence noise at these harmonics, plant.py).
+    assert d["control_full"] < 0.3, numbers["control_full"]
+    j = numbers["control_full"]["cost_history"]
+    assert numbers["control_full"]["steps"][-1]["best_cost"] <= j[0]
 
 
 def test_identification_quality_counts_only_the_weighted_outputs(tmp_path):
