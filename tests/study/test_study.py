@@ -96,11 +96,13 @@ def test_report_from_synthetic_bags(tmp_path):
     import rclpy  # noqa: F401  required: the bags are written and read with rclpy's CDR serialisation
     from bvi_cli.study_report import write_report
     from bvi_cli.study import controller_yaml
+    from bvi_cli.study_config import controller_path
     from tests.study.synthetic_bag import write_linear_database, write_stage_bag
     cfg = load_study(QUICK_CONFIG)
     cfg.bag_root = tmp_path / "bags"
     cfg.bag_root.mkdir()
-    (cfg.bag_root / "controller.yaml").write_text(controller_yaml(cfg))
+    for stage in cfg.stages:  # as the study writes them: the shared file and each stage's own
+        controller_path(cfg, stage).write_text(controller_yaml(cfg, stage))
     t = np.random.default_rng(1).normal(size=(12, 8)) * 300.0
     db = write_linear_database(tmp_path / "db", t)
     stamps = {}

@@ -88,12 +88,13 @@ def test_controller_file_per_stage_with_overrides(tmp_path):
 
 
 # stage_hash(cfg, stage, "a: 1", "code1", "case: 1") of the shipped stages as computed by the code before
-# stages had controller_overrides (commit bd7e418): their finished bags stay reusable.
+# stages had controller_overrides (commit bd7e418): their finished bags stay reusable. The quick
+# control_torsion_only's is of its max_steps 6 (commit 29dea44: a stage setting changed, not the code).
 HASHES_BEFORE = {(FULL_CONFIG, "baseline_full"): "810f7703afde7113",
                  (FULL_CONFIG, "control_torsion_only"): "0d9e2506e8e0dc2c",
                  (FULL_CONFIG, "control_full"): "42b035350acde6b0",
                  (QUICK_CONFIG, "baseline_full"): "d3d9f99f90af6f56",
-                 (QUICK_CONFIG, "control_torsion_only"): "d80a2a5fc9bf923d",
+                 (QUICK_CONFIG, "control_torsion_only"): "39ba4de7e6ecfc11",
                  (QUICK_CONFIG, "control_full"): "ffbb87b49e159503"}
 
 
