@@ -40,8 +40,15 @@ def test_quick_demo_runs_and_reduces_the_cost(demo):
         assert key in s, s
     # the law minimises J: the settled final command has a lower J than the uncontrolled first step
     assert s["final_cost"] < s["cost_history"][0], s
-    # and that lowers BVI noise at the controller microphone (measured: -1.5 dB, u 0.1-0.3 deg)
-    assert s["final_bvispl_db"] < s["baseline_bvispl_db"] - 0.3, s
+    # and that lowers BVI noise at the controller microphone (measured 2026-12-17: -2.26 dB with the BVI
+    # airload model, -2.25 dB with the paper's; a sign or scale bug in z or u would leave [-6, -0.3] dB)
+    assert s["baseline_bvispl_db"] - 6.0 < s["final_bvispl_db"] < s["baseline_bvispl_db"] - 0.3, s
+    # what the loop optimised, through DDS: J's two parts add up, the loop ends at its best measured point
+    for row in s["steps"]:
+        assert row["cost"] == pytest.approx(row["cost_output"] + row["cost_control"], rel=1e-9), row
+    # accepted points only ever lower J, so the reference the loop ends at is below the uncontrolled J
+    assert s["steps"][-1]["best_cost"] < s["steps"][0]["cost"], s["steps"]
+    assert s["final_cost"] <= s["steps"][-1]["best_cost"] * 1.01  # re-measured: the free wake's noise
     assert "control step 1" in demo["out"]
     assert "identification case" in demo["out"] or "database cached" in demo["out"]  # cache/identification/
 
