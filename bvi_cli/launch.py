@@ -2,10 +2,14 @@
 domain, the closed loop (identification database, then control steps until converged or a step
 limit), a clean stop, and a summary table. The launcher itself is a small monitor node (progress,
 summary); it does no physics.
+Every run has its own command key (bvi_ros.command_auth): the launcher writes it in a fresh private folder
+(or takes --command-key FILE), passes it to the rotor and the controller it starts, and removes the folder
+at the end; the controller signs each /atr/torque_command with it and the rotor applies only those.
 """
 import argparse
 import json
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -67,29 +71,42 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--keep-going", action="store_true",
                     help="keep the other nodes running when one dies (until finished, timeout or Ctrl-C)")
     ap.add_argument("--verbose", action="store_true", help="print every node's log lines")
+    ap.add_argument("--command-key", default="", metavar="FILE",
+                    help="an existing command key file (mode 0600; python3 -m bvi_ros.command_auth new writes one) "
+                         "instead of a new one for this run: give the same FILE to launches that split the rotor "
+                         "and the controller between them")
     return ap
 
 
 class Monitor:
     """Subscribes to the loop's outputs for the progress lines and the summary."""
 
-    def __init__(self):
+    def __init__(self, command_key_file: str = ""):
         import rclpy
+        from bvi_ros.command_auth import CommandVerifier, load_key_file
         from bvi_ros.wire import message_class, topic_qos
         self.node = rclpy.create_node("bvi_launch_monitor")
+        # the summary counts only the commands the rotor applies too: those signed with this run's key
+        self.verifier = CommandVerifier(load_key_file(command_key_file)) if command_key_file else None
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         sub = lambda t, n, cb: self.node.create_subscription(T(n), t, cb, topic_qos(t))
         self.status, self.harmonics, self.maps, self.commands = [], [], [], []
         self.revolution, self.control_step, self.info = -1, 0, None
+        self.rejected_commands = 0  # /atr/torque_command messages the rotor dropped (authentication)
         sub("/atr/status", "ControlStatus", self.status.append)
         sub("/acoustics/bpf_harmonics", "BpfHarmonics", self.harmonics.append)
         sub("/acoustics/noise_map", "NoiseMap", self.maps.append)
-        sub("/atr/torque_command", "AtrCommand", self.commands.append)
+        sub("/atr/torque_command", "AtrCommand", self._on_command)
         sub("/rotor/blade_state", "BladeState", self._on_state)
         sub("/rotor/info", "RotorInfo", lambda m: setattr(self, "info", m))
 
+    def _on_command(self, msg):
+        if self.verifier is None or self.verifier.check(msg).ok:
+            self.commands.append(msg)
+
     def _on_state(self, msg):
         self.revolution, self.control_step = msg.revolution, msg.control_step
+        self.rejected_commands = msg.rejected_commands
 
 
 def _fmt_s(s: float) -> str:
@@ -153,8 +170,17 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
         bag = Path(args.bag).resolve() if args.bag else default_bag_dir(case.name)
         if bag.exists():
             raise UsageError(f"--bag {args.bag or bag}: {bag} exists; choose a new path (nothing was written)")
+    command_key = ""
+    if args.command_key:
+        from bvi_ros.command_auth import CommandAuthError, load_key_file
+        command_key = str(Path(args.command_key).resolve())
+        try:
+            load_key_file(command_key)
+        except CommandAuthError as exc:
+            raise UsageError(f"--command-key: {exc}") from None
     return dict(nodes=nodes, case=case, case_file=case_file, quick=quick, bag=bag, overrides=overrides,
-                observers=observers, timeout_s=args.timeout_s or (3600.0 if quick else 6 * 3600.0))
+                observers=observers, command_key=command_key,
+                timeout_s=args.timeout_s or (3600.0 if quick else 6 * 3600.0))
 
 
 def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> None:
@@ -163,6 +189,7 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
     the ones already started)."""
     nodes, bag, ov_text = plan["nodes"], plan["bag"], json.dumps(plan["overrides"])
     common = {"case_file": str(plan["case_file"])}
+    key = {"command_key_file": plan["command_key"]}  # the rotor applies only what the controller signs with it
     if bag is not None:
         children["recorder"] = Child("recorder", [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag),
                                                   "--case", plan["case"].name], env, on_line)
@@ -176,7 +203,7 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
                                                env, on_line)
     if "rotor" in nodes:
         children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
-                                                        {**common, "model": args.model, "inflow": args.inflow,
+                                                        {**common, **key, "model": args.model, "inflow": args.inflow,
                                                          "wait_for_subscribers": 2 if bag else 1}),
                                   env, on_line)
     if "acoustics" in nodes:
@@ -190,7 +217,8 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
         children["acoustics"] = Child("acoustics", node_command("bvi_acoustics.node", [PARAMS["acoustics"]],
                                                                 acoustic), env, on_line)
     if "controller" in nodes:
-        ctrl = {**common, "config_overrides": ov_text, "settling_revolutions": args.settling, "plant": args.plant,
+        ctrl = {**common, **key, "config_overrides": ov_text, "settling_revolutions": args.settling,
+                "plant": args.plant,
                 "min_workers": 1, "use_cached_database": not args.no_cache}
         if args.max_steps:
             ctrl["max_steps"] = args.max_steps
@@ -235,10 +263,19 @@ def launch(args, case_file: Path, quick: bool) -> int:
     from bvi_rotor_sim.baseline_cache import CACHE_ENV
     env[CACHE_ENV] = (tempfile.mkdtemp(prefix="bvi_baselines_") if args.no_cache
                       else str(ROOT / "cache" / "baselines"))
+    key_dir = None
+    if not plan["command_key"]:  # this run's own key, in a fresh private folder removed at the end
+        from bvi_ros.command_auth import write_key_file
+        plan["command_key"] = str(write_key_file())
+        key_dir = Path(plan["command_key"]).parent
     t_start = time.perf_counter()
     print(f"bvi {('demo --quick' if quick else 'run')}: case {case.name} ({case_file}), model {args.model}, "
           f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']} (discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}), "
           f"nodes {','.join(plan['nodes'])}" + (f", bag {bag}" if bag else ""), flush=True)
+    from bvi_ros.command_auth import load_key_file
+    print(f"command key {plan['command_key']} (run id {load_key_file(plan['command_key']).run_id})" +
+          ("" if {"rotor", "controller"} <= set(plan["nodes"]) or not key_dir else
+           "; a rotor or controller of another launch must get it with --command-key"), flush=True)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                            "FASTDDS_BUILTIN_TRANSPORTS")})
     verbose = args.verbose
@@ -256,13 +293,15 @@ def launch(args, case_file: Path, quick: bool) -> int:
             print(f"started {name} (pid {child.pid})", flush=True)
         ros_init([sys.argv[0]])
         stop = stop_event()
-        monitor = Monitor()
+        monitor = Monitor(plan["command_key"])
         executor = SingleThreadedExecutor()
         executor.add_node(monitor.node)
         result = _supervise(monitor, executor, children, stop, plan["timeout_s"], t_start, args.keep_going,
                             _step_limit(args, plan["overrides"]))
     finally:
         _stop_children(children, verbose)
+        if key_dir is not None:
+            shutil.rmtree(key_dir, ignore_errors=True)
     if monitor is None:
         return 1
     summary = summarise(monitor, result, time.perf_counter() - t_start, bag)
@@ -365,6 +404,7 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     out = {"outcome": result["outcome"], "detail": result["detail"], "wall_s": wall_s,
            "identification_s": result["identification_s"], "control_steps": len(steps),
            "revolutions": monitor.revolution + 1, "final_control_step": final_cmd,
+           "rejected_commands": int(monitor.rejected_commands),
            "bag": str(bag) if bag else None}
     if base:
         out["baseline_bvispl_db"], out["baseline_oaspl_db"] = base[-1].bvispl_db[0], base[-1].oaspl_db[0]
@@ -414,6 +454,7 @@ def print_summary(s: dict):
     if "final_cost" in s:
         rows.append(("final J (settled final command)", f"{s['final_cost']:.5g}"))
     rows.append(("control steps / revolutions", f"{s['control_steps']} / {s['revolutions']}"))
+    rows.append(("commands dropped by the rotor (not signed with the run's key)", str(s.get("rejected_commands", 0))))
     if s["identification_s"] is not None:
         rows.append(("wall: identification (incl. start-up)", _fmt_s(s["identification_s"])))
     if s["step_compute_s"]:

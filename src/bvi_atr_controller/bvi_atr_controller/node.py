@@ -17,6 +17,7 @@ from bvi_ros.wire import fill, message_class, stamp, stamp_s, topic_qos
 from bvi_atr_controller.loop import ClosedLoop, Revolution
 from bvi_atr_controller.states import ControlState
 from bvi_ros.runtime import ParameterError, declare, interruptible, node_main, parse_overrides
+from bvi_ros.command_auth import CommandAuthError, CommandSigner, load_key_file
 
 PARAMETERS = [
     ("config_file", "", "controller YAML; empty = the package's config/controller.yaml", None),
@@ -34,6 +35,10 @@ PARAMETERS = [
     ("wait_workers_s", 300.0, "how long to wait for them (s)", (0.0, 86400.0)),
     ("case_timeout_s", 1800.0, "a case not answered within this time is retried on another worker (s)",
      (1.0, 86400.0)),
+    ("command_key_file", "", "this run's command key file (bvi_ros.command_auth; the launcher writes one per run): "
+     "every /atr/torque_command is signed with it, and a rotor with the same key applies only those; "
+     "empty = commands go out unsigned, as before authentication (only a rotor without a key applies them)",
+     None),
 ]
 
 
@@ -58,6 +63,13 @@ class ControllerNode:
             raise ParameterError(f"parameter 'case_file' = {self.p['case_file']!r}: no such file")
         self.max_steps = self.p["max_steps"] or self.cfg.max_steps
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
+        self.signer = None
+        if self.p["command_key_file"]:
+            try:
+                self.signer = CommandSigner(load_key_file(self.p["command_key_file"]),
+                                            T("AtrCommand").get_fields_and_field_types())
+            except CommandAuthError as exc:
+                raise ParameterError(f"parameter 'command_key_file': {exc}") from None
         self.pub_cmd = self.node.create_publisher(T("AtrCommand"), "/atr/torque_command",
                                                   topic_qos("/atr/torque_command"))
         self.pub_status = self.node.create_publisher(T("ControlStatus"), "/atr/status", topic_qos("/atr/status"))
@@ -144,7 +156,10 @@ class ControllerNode:
         fill(msg, control_step=result.control_step, azimuth_rad=result.azimuth_rad, torque_nm=torque,
              actuator_radius_m=np.asarray(self.info.actuator_radius_m) if self.info else np.zeros(2),
              u_rad=result.u_rad, limited=result.limited, note=result.message[:500])
-        self.pub_cmd.publish(stamp(msg, self.sim_time_s))
+        stamp(msg, self.sim_time_s)
+        if self.signer is not None:  # last: the tag covers every other field, the stamp included
+            self.signer.sign(msg)
+        self.pub_cmd.publish(msg)
 
     def _control_step(self):
         """Hand the received revolutions to the loop in order, up to the first settled one (the loop acts

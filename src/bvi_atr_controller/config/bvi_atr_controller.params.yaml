@@ -12,3 +12,4 @@ bvi_atr_controller:
     min_workers: 1
     wait_workers_s: 300.0
     case_timeout_s: 1800.0
+    command_key_file: ""          # this run's command key (the launcher writes one); empty = commands unsigned

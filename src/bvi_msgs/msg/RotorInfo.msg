@@ -15,3 +15,4 @@ float64 speed_of_sound_m_s
 float64 density_kg_m3
 float64[] actuator_radius_m    # ATR concentrated-torque stations
 uint32 n_azimuth               # azimuth steps per revolution
+bool commands_authenticated    # the node applies only commands signed with this run's key

@@ -10,6 +10,9 @@ re-solving the same periodic state. /rotor/surface_pressure (MBs) goes out on th
 each new solution and every `surface_every` revolutions (identical data in between would only fill the
 bag). After idle_after_revolutions ticks of one solution it ticks every idle_period_s until the next
 command. Without a controller it keeps running on the last command.
+With `command_key_file` set (the launcher always sets it) only commands signed with that run's key are
+applied (bvi_ros.command_auth); the others are dropped, logged (at most one line per 10 s) and counted
+in BladeState.rejected_commands.
 """
 import sys
 import time
@@ -20,6 +23,7 @@ from bvi_rotor_sim.inflow import INFLOW_MODELS
 from bvi_rotor_sim.response import RotorResponse
 from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
 from bvi_ros.runtime import ParameterError, declare, interruptible, node_main
+from bvi_ros.command_auth import CommandAuthError, CommandVerifier, RejectLog, load_key_file
 
 PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = src/bvi_rotor_sim/config/hart2_default.yaml", None),
@@ -40,6 +44,10 @@ PARAMETERS = [
     ("idle_after_revolutions", 100, "revolutions of one solution at revolution_period_s before idling",
      (1, 10_000_000)),
     ("idle_period_s", 5.0, "wall-clock pause between revolution ticks once idle", (0.0, 3600.0)),
+    ("command_key_file", "", "this run's command key file (bvi_ros.command_auth; the launcher writes one per run): "
+     "only /atr/torque_command messages signed with it are applied, the others are dropped and counted; "
+     "empty = every command is applied unchecked, as before authentication (any process on the domain "
+     "can command the rotor)", None),
 ]
 
 
@@ -85,6 +93,15 @@ class RotorSimNode:
         self.pub_clock = self.node.create_publisher(message_class(CLOCK_TOPIC[1]), CLOCK_TOPIC[0], qos("clock"))
         self.node.create_subscription(T("AtrCommand"), "/atr/torque_command", self._on_command,
                                       topic_qos("/atr/torque_command"))
+        self.verifier = None
+        if self.p["command_key_file"]:
+            try:
+                self.verifier = CommandVerifier(load_key_file(self.p["command_key_file"]),
+                                                T("AtrCommand").get_fields_and_field_types())
+            except CommandAuthError as exc:
+                raise ParameterError(f"parameter 'command_key_file': {exc}") from None
+        self.rejected_commands = 0  # dropped by the authentication check
+        self._reject_log = RejectLog(10.0)
         self.pending = None  # newest command not yet applied
         self.step = 0  # control step in force
         self.torque_nm = None
@@ -97,6 +114,14 @@ class RotorSimNode:
         self.exit_code = 0
 
     def _on_command(self, msg):
+        if self.verifier is not None:
+            verdict = self.verifier.check(msg)
+            if not verdict.ok:  # dropped: never reaches `pending`, the torques in force stay
+                self.rejected_commands += 1
+                line = self._reject_log.note(msg.control_step, verdict.reason)
+                if line:
+                    self.node.get_logger().warning(line)
+                return
         if self.pending is None or msg.control_step >= self.pending.control_step:
             self.pending = msg
 
@@ -133,7 +158,8 @@ class RotorSimNode:
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         state = fill(T("BladeState")(), solution, revolution=self.revolution, control_step=self.step,
                      model=self.model, n_azimuth=solution.azimuth_rad.size, n_radial=solution.radius_m.size,
-                     n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s)
+                     n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s,
+                     rejected_commands=self.rejected_commands)
         self.pub_state.publish(stamp(state, t_sim))
         surface = getattr(solution, "surface", None)
         fresh = self._fresh
@@ -154,9 +180,12 @@ class RotorSimNode:
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
         spin = lambda s: executor.spin_once(timeout_sec=s)
-        info = fill(message_class("bvi_msgs/msg/RotorInfo")(), **rotor_info_fields(self.case, self.case.n_azimuth))
+        info = fill(message_class("bvi_msgs/msg/RotorInfo")(), **rotor_info_fields(self.case, self.case.n_azimuth),
+                    commands_authenticated=self.verifier is not None)
         self.pub_info.publish(stamp(info, 0.0))
-        self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline")
+        self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline; commands "
+                  + (f"authenticated (run {self.verifier.key.run_id})" if self.verifier else "NOT authenticated "
+                     "(no command_key_file: any process on the domain can command the rotor)"))
         spin(0.0)
         self.solution, wall = self._solve(None)
         if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)

@@ -12,3 +12,4 @@ bvi_rotor_sim:
     surface_every: 10             # surface pressure on the first revolution of a new solution and every k-th
     idle_after_revolutions: 100   # revolutions of one solution at revolution_period_s, then ...
     idle_period_s: 5.0            # ... one tick every idle_period_s until the next command (bounds the bag)
+    command_key_file: ""          # this run's command key (the launcher writes one); empty = commands unchecked
