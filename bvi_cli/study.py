@@ -52,9 +52,11 @@ def read_stamp(bag: Path):
         return None
 
 
-def _run_args(cfg, stage, bag, controller_file, model, nodes, timeout_s, record=True):
+def _run_args(cfg, stage, bag, controller_file, model, nodes, timeout_s, record=True, command_key=None):
     args = ["--config", cfg.case, "--model", model, "--nodes", nodes, "--timeout-s", f"{timeout_s:.0f}"]
     args += ["--bag", bag] if record else ["--no-bag"]
+    if command_key:  # the stage's two launches share one command key (the rotor accepts only its commands)
+        args += ["--command-key", command_key]
     if "controller" in nodes:
         # --verbose: the controller's log lines (database path, identified R^2) go to the study log
         args += ["--workers", cfg.workers, "--controller-config", controller_file, "--verbose"]
@@ -70,16 +72,20 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
     deadline = t0 + stage.timeout_s
     launches, outcome = [], "failed"
     rotor_nodes = "rotor,acoustics,recorder"
+    key_file = None
+    if stage.kind == "closed_loop" and stage.split:  # fresh per stage: a later stage cannot take a replay
+        from bvi_ros.command_auth import write_key_file
+        key_file = write_key_file()  # 0600, in a fresh 0700 temp folder
     try:
         if stage.kind == "open_loop" or stage.split:
             rotor = Launch(stage.name, _run_args(cfg, stage, bag, controller_file, stage.model, rotor_nodes,
-                                                 stage.timeout_s + 120), env, _log)
+                                                 stage.timeout_s + 120, command_key=key_file), env, _log)
             launches.append(rotor)
         if stage.kind == "closed_loop":
             nodes = "controller,workers" if stage.split else "rotor,acoustics,controller,recorder,workers"
             tag = f"{stage.name}/controller" if stage.split else stage.name
             ctrl = Launch(tag, _run_args(cfg, stage, bag, controller_file, stage.identification_model, nodes,
-                                         stage.timeout_s, record=not stage.split), env, _log)
+                                         stage.timeout_s, record=not stage.split, command_key=key_file), env, _log)
             launches.append(ctrl)
         beat = time.perf_counter()
         while time.perf_counter() < deadline:
@@ -117,6 +123,8 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
             outcome = f"timeout after {stage.timeout_s:.0f} s"
     finally:
         codes = [launch.stop() for launch in reversed(launches)]
+        if key_file is not None:
+            shutil.rmtree(key_file.parent, ignore_errors=True)
     database = None
     for launch in launches:
         for line in launch.lines:
