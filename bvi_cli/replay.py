@@ -53,7 +53,8 @@ def station(bs: dict, r_m: float):
 
 
 def analyse(run) -> dict:
-    from bvi_atr_controller.harmonics import WindowSpec, highpass_per_rev, window_spectrum
+    from bvi_atr_controller.harmonics import WindowSpec, window_spectrum
+    from bvi_rotor_sim.postprocess import high_pass_per_rev
     if not run["blade_state"]:
         raise BagError("bag has no /rotor/blade_state messages: nothing to analyse")
     last = final_step(run)
@@ -67,7 +68,7 @@ def analyse(run) -> dict:
     out = {"final_control_step": int(last), "radius_m": radius_m, "r_station_m": r87, "psi_deg": np.rad2deg(psi)}
     for tag, bs in (("uncontrolled", base), ("controlled", ctrl)):
         cn = station(bs, r87)
-        hf = highpass_per_rev(cn, 7)
+        hf = high_pass_per_rev(cn, 7)
         x, windowed, k, amp = window_spectrum(psi, hf, spec, n_harmonics=10)
         out[tag] = {"cn_m2": cn, "cn_m2_hf": hf, "window_x": x, "window_signal": windowed,
                     "window_harmonics": k, "window_amplitude": amp,

@@ -1,9 +1,10 @@
 """Hann-windowed control variables: layout, continuity at the window edges, extraction, spectrum."""
 import numpy as np
 import pytest
+from bvi_rotor_sim.postprocess import high_pass_per_rev
 
 from bvi_atr_controller.harmonics import (HarmonicsError, WindowSpec, basis, fit_window_harmonics, hann_window,
-                                          highpass_per_rev, twist_increment, window_spectrum)
+                                          twist_increment, window_spectrum)
 
 SPEC = WindowSpec()
 U = np.deg2rad([-0.229, 0.001, 0.024, 0.035, 0.144, -0.048, 0.042, -0.002])  # paper Table 2
@@ -75,7 +76,7 @@ def test_window_spectrum_finds_the_window_harmonic():
     """A 24/rev cosine inside a 60 deg Hann window: window-harmonic 4 dominates with amplitude 1/2."""
     psi = 2 * np.pi * np.arange(720) / 720
     sig = np.cos(24 * (psi - SPEC.start_rad)) + 0.3 * np.cos(2 * psi)
-    hp = highpass_per_rev(sig, 7)
+    hp = high_pass_per_rev(sig, 7)
     assert np.allclose(hp, np.cos(24 * (psi - SPEC.start_rad)), atol=1e-12)
     _, _, k, amp = window_spectrum(psi, hp, SPEC, 10)
     assert k[np.argmax(amp)] == 4

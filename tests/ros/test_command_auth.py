@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import requires_ros
-from tests.ros.helpers import ROOT, start, stop, wait_for_line, wait_until
+from tests.ros.helpers import ROOT, start, stop
 
 pytestmark = [requires_ros, pytest.mark.ros]
 COARSE = ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml"

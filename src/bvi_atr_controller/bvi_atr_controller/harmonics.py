@@ -9,6 +9,7 @@ inside the window and 0 outside, w(x) = sin^2(pi x) the Hann window. Default lay
 from dataclasses import dataclass
 
 import numpy as np
+from bvi_rotor_sim.postprocess import high_pass_per_rev  # one home of the per-rev high-pass
 
 _ROMAN = ("I", "II", "III", "IV", "V", "VI")
 
@@ -136,14 +137,6 @@ def fit_window_harmonics(psi_rad, signal, spec: WindowSpec = WindowSpec()):
     return u
 
 
-def highpass_per_rev(signal, min_harmonic: int = 7):
-    """Content >= min_harmonic/rev of a signal sampled uniformly over one revolution along axis 0 (FFT)."""
-    sig = np.asarray(signal, dtype=float)
-    spec = np.fft.rfft(sig, axis=0)
-    spec[:min_harmonic] = 0.0
-    return np.fft.irfft(spec, n=sig.shape[0], axis=0)
-
-
 def window_spectrum(psi_rad, signal, spec: WindowSpec = WindowSpec(), n_harmonics: int = 10):
     """Hann-windowed signal and its amplitude spectrum over the window period (paper's Figs 4-5).
 
@@ -178,7 +171,7 @@ def cn_m2_window_spectrum(azimuth_rad, radius_m, cn_m2, station_m, spec: WindowS
     if not r[0] <= station_m <= r[-1]:
         raise HarmonicsError(f"station_m={station_m}: outside the radial stations [{r[0]}, {r[-1]}] m")
     sig = np.array([np.interp(station_m, r, row) for row in c])
-    hp = highpass_per_rev(sig, min_harmonic)
+    hp = high_pass_per_rev(sig, min_harmonic)
     x, win, k, amp = window_spectrum(azimuth_rad, hp, spec, n_harmonics)
     return {"highpass": hp, "psi_window_deg": spec.start_deg + x * np.rad2deg(spec.width_rad), "windowed": win,
             "harmonics": k, "amplitude": amp}

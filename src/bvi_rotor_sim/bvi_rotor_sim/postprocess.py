@@ -14,9 +14,10 @@ def at_radius(field, radius_m, r_m):
 
 def high_pass_per_rev(signal, min_harmonic=7):
     """Content at harmonics >= min_harmonic per rev of a periodic signal on the azimuth grid (axis 0)."""
-    c = np.fft.rfft(np.asarray(signal), axis=0)
+    sig = np.asarray(signal, dtype=float)
+    c = np.fft.rfft(sig, axis=0)
     c[:min_harmonic] = 0.0
-    return np.fft.irfft(c, n=np.asarray(signal).shape[0], axis=0)
+    return np.fft.irfft(c, n=sig.shape[0], axis=0)
 
 
 def rotor_info_fields(case) -> dict:
