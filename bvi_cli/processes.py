@@ -1,25 +1,70 @@
 """The launcher's side of process plumbing: child node processes, their isolated ROS environment, and
 how they are stopped. What runs inside a node is bvi_ros.runtime."""
+import fcntl
 import os
 import random
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+# Domains a launcher picks: ROS 2's recommended 0-101 on Linux (above, the RTPS ports reach the ephemeral
+# range); 0, the default, is left to tools started by hand.
+DOMAIN_RANGE = range(1, 102)
+_RESERVED = []  # lock files held open for this process's lifetime (the OS releases them when it exits)
+
+
+def _participant_port_free(domain: int) -> bool:
+    """No DDS participant 0 on `domain` on this host: its RTPS metatraffic unicast port, PB + DG d + d1 =
+    7400 + 250 d + 10 (RTPS 2.x default port mapping), can be bound (Fast DDS binds it exclusively)."""
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind(("0.0.0.0", 7400 + 250 * domain + 10))
+        return True
+    except OSError:
+        return False
+    finally:
+        sock.close()
+
+
+def reserve_domain(rng: random.Random = None) -> str:
+    """An unused ROS domain for this process: one no other bvi launcher on this host holds (a lock file in
+    the temp dir, held until this process exits) and no DDS participant uses (its port is free)."""
+    folder = Path(tempfile.gettempdir()) / "bvi_ros_domains"
+    folder.mkdir(exist_ok=True)
+    order = list(DOMAIN_RANGE)
+    (rng or random.Random(os.getpid() ^ time.time_ns())).shuffle(order)
+    for domain in order:
+        try:
+            handle = open(folder / f"{domain}.lock", "a")
+        except OSError:  # another user's lock file
+            continue
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        if _participant_port_free(domain):
+            _RESERVED.append(handle)
+            return str(domain)
+        handle.close()
+    raise RuntimeError(f"no unused ROS domain in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} on this host: "
+                       "set ROS_DOMAIN_ID")
 
 
 def isolated_env(base=None, domain_id=None) -> dict:
-    """This run's own ROS domain (domain_id, else ROS_DOMAIN_ID if set, else a random one), localhost
-    discovery unless the environment names another range, UDP only."""
+    """This run's own ROS domain (domain_id, else ROS_DOMAIN_ID if set, else an unused one: reserve_domain),
+    localhost discovery unless the environment names another range, UDP only."""
     env = dict(os.environ if base is None else base)
     if domain_id:
         env["ROS_DOMAIN_ID"] = str(domain_id)
     elif not env.get("ROS_DOMAIN_ID"):
-        env["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ int(time.time())).randint(110, 200) % 101 + 1)
+        env["ROS_DOMAIN_ID"] = reserve_domain()
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     env["PYTHONUNBUFFERED"] = "1"

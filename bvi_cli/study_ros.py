@@ -1,16 +1,15 @@
 """The study's ROS side: a small monitor node on the stage's domain that tells when an open-loop stage has
 recorded enough (spectra + the first noise map), and `bvi.py run` launches as child processes."""
 import os
-import random
 import sys
 import time
 
-from .processes import ROOT, Child
+from .processes import ROOT, Child, reserve_domain
 
 
 def study_domain_id() -> str:
-    """One ROS domain for this study process (ROS_DOMAIN_ID if set, else random in 1..101)."""
-    return os.environ.get("ROS_DOMAIN_ID") or str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 101))
+    """One ROS domain for this study process (ROS_DOMAIN_ID if set, else an unused one: reserve_domain)."""
+    return os.environ.get("ROS_DOMAIN_ID") or reserve_domain()
 
 
 class Launch(Child):
