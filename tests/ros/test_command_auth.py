@@ -114,6 +114,12 @@ def test_rotor_applies_only_commands_signed_with_the_runs_key(tmp_path):
         assert hostile.spin_until(lambda: len(hostile.states) >= n_before + 3, 60)
         assert hostile.states[-1].control_step == 6
         assert {s.control_step for s in hostile.states} == {0, 6}
+        # signed with the run's key but outside the rotor's envelope (case file: 400 N m peak): refused too
+        hostile.publish(signer.sign(hostile.command(10, huge, n_psi)))
+        assert hostile.spin_until(lambda: hostile.states[-1].rejected_commands == 5, 60)
+        n_before = len(hostile.states)
+        assert hostile.spin_until(lambda: len(hostile.states) >= n_before + 3, 60)
+        assert hostile.states[-1].control_step == 6
     finally:
         if hostile is not None:
             hostile.close()
@@ -126,6 +132,8 @@ def test_rotor_applies_only_commands_signed_with_the_runs_key(tmp_path):
     assert len(dropped) <= 2, dropped
     assert "applying control step 6" in text and "applying control step 5" not in text
     assert "applying control step 7" not in text and "applying control step 9" not in text
+    assert "step 10 outside the rotor's envelope" in text and "peak torque 1e+06 N m > envelope.max_torque_nm 400" in text
+    assert "applying control step 10" not in text
 
 
 def test_rotor_refuses_a_key_file_others_can_read(tmp_path):

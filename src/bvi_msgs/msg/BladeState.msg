@@ -22,4 +22,4 @@ float64 residual               # relative periodicity residual of the solution
 float64 trim_residual_n        # thrust residual
 bool converged
 float64 solve_wall_s
-uint32 rejected_commands       # /atr/torque_command messages dropped by the authentication check so far
+uint32 rejected_commands       # /atr/torque_command messages dropped so far: authentication or the rotor's envelope

@@ -79,6 +79,12 @@ _OPTIONAL = [
     ("hhc.harmonic", "hhc_harmonic", "int", 1, 20, 3),
     ("hhc.amplitude_deg", "hhc_amplitude_deg", "float", 0.0, 5.0, 0.0),
     ("hhc.phase_deg", "hhc_phase_deg", "float", 0.0, 360.0, 0.0),
+    # The rotor's own actuation envelope (envelope.py), checked by the rotor node on every command whatever
+    # the controller's limits say. Choice: 400 N m peak per actuator, a third above the controller's
+    # safety.max_torque_nm (300), so a working controller is never refused; the change from one command to
+    # the next 800 N m (= twice the peak: no limit beyond the peak unless a case file sets one).
+    ("envelope.max_torque_nm", "envelope_max_torque_nm", "float", 1e-3, 1e6, 400.0),
+    ("envelope.max_torque_change_nm", "envelope_max_torque_change_nm", "float", 1e-3, 2e6, 800.0),
     # How the wake-induced velocity enters the sectional loads (AeroelasticBlade.set_inflow): 'indicial'
     # (circulatory only, Wagner-lagged, chordwise-averaged gust from the free wake) or 'quasi_steady' (the
     # paper's Greenberg with C = 1 and apparent mass on the induced velocity). Choice: 'indicial', because
@@ -180,6 +186,8 @@ class RotorCase:
     hhc_harmonic: int = 3
     hhc_amplitude_deg: float = 0.0
     hhc_phase_deg: float = 0.0
+    envelope_max_torque_nm: float = 400.0
+    envelope_max_torque_change_nm: float = 800.0
     gust_model: str = "indicial"
     bem_gust_min_age_deg: float = 45.0
     bem_gust_chordwise_points: int = 4

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from bvi_rotor_sim.envelope import envelope_violation
 from bvi_rotor_sim.inflow import INFLOW_MODELS
 from bvi_rotor_sim.response import RotorResponse
 from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
@@ -149,6 +150,13 @@ class RotorSimNode:
             self.node.get_logger().error(f"/atr/torque_command step {msg.control_step}: torque_nm has "
                                          f"{torque.size} values (expected 2 x {n_psi}) or non-finite ones; "
                                          "ignored, the previous command stays in force")
+            return False
+        why = envelope_violation(self.case, self.torque_nm, torque.reshape(2, n_psi))
+        if why:
+            self.rejected_commands += 1
+            self.node.get_logger().error(f"/atr/torque_command step {msg.control_step} outside the rotor's "
+                                         f"envelope ({self.case.source}): {why}; refused, the previous command "
+                                         "stays in force")
             return False
         self.torque_nm, self.step = torque.reshape(2, n_psi), int(msg.control_step)
         return True

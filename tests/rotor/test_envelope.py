@@ -1,0 +1,46 @@
+"""The rotor's actuation envelope (bvi_rotor_sim.envelope): peak torque and change per command, from the case."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bvi_rotor_sim.case import CaseError, case_values, load_case
+from bvi_rotor_sim.envelope import envelope_violation
+
+COARSE_CASE_PATH = Path(__file__).resolve().parents[2] / "src/bvi_rotor_sim/config/hart2_coarse.yaml"
+
+
+@pytest.fixture(scope="module")
+def case():
+    return load_case(COARSE_CASE_PATH).replace(envelope_max_torque_nm=300.0, envelope_max_torque_change_nm=100.0)
+
+
+def test_inside_the_envelope(case):
+    assert envelope_violation(case, None, np.full((2, 72), 99.0)) == ""
+    assert envelope_violation(case, np.full((2, 72), 250.0), np.full((2, 72), 299.0)) == ""
+
+
+def test_peak_and_change_refused_with_value_and_limit(case):
+    t = np.zeros((2, 72))
+    t[1, 5] = -300.5
+    assert envelope_violation(case, t, t) == "peak torque 300.5 N m > envelope.max_torque_nm 300 N m"
+    assert envelope_violation(case, None, np.full((2, 72), 100.5)).startswith(
+        "torque change 100.5 N m from the command in force > envelope.max_torque_change_nm 100 N m")
+
+
+def test_defaults_let_the_controllers_limits_through():
+    """Defaults: 400 N m peak, above the controller's safety.max_torque_nm (300 N m), and a change limit of
+    twice that (none beyond the peak)."""
+    base = load_case(COARSE_CASE_PATH)
+    assert (base.envelope_max_torque_nm, base.envelope_max_torque_change_nm) == (400.0, 800.0)
+    assert envelope_violation(base, np.full((2, 72), 300.0), np.full((2, 72), -300.0)) == ""
+    assert envelope_violation(base, None, np.full((2, 72), 400.1)) != ""
+
+
+def test_bad_envelope_key_named(tmp_path):
+    text = COARSE_CASE_PATH.read_text() + "envelope:\n  max_torque_nm: -5\n"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    with pytest.raises(CaseError, match="envelope.max_torque_nm"):
+        load_case(bad)
+    assert "envelope_max_torque_nm" in case_values(load_case(COARSE_CASE_PATH))
