@@ -234,7 +234,13 @@ def main(argv) -> int:
     ap.add_argument("--out", help="output folder (default <bag>/replay)")
     ap.add_argument("--republish", action="store_true", help="play the bag onto ROS topics")
     ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (> 0)")
+    ap.add_argument("--force", action="store_true", help="overwrite an earlier replay's outputs in the folder")
     a = ap.parse_args(argv)
+    out = Path(a.out) if a.out else Path(a.bag) / "replay"
+    if not a.republish and not a.force and out.is_dir() and any(out.iterdir()):
+        print(f"replay: {out} exists and is not empty (an earlier replay?): --force overwrites it, --out DIR "
+              "writes elsewhere; nothing was written", file=sys.stderr)
+        return 2
     try:
         bag_file(a.bag)
         if a.republish:
@@ -246,7 +252,6 @@ def main(argv) -> int:
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
-    out = Path(a.out) if a.out else Path(a.bag) / "replay"
     files = write_outputs(res, out)
     summary = numbers(res)
     print(f"replay of {a.bag}: final control step {summary['final_control_step']}")

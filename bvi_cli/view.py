@@ -273,6 +273,7 @@ def main(argv) -> int:
     ap.add_argument("bag", nargs="?")
     ap.add_argument("--save", help="write FILE.rrd instead of opening the viewer")
     ap.add_argument("--live", action="store_true", help="stream the running system's topics")
+    ap.add_argument("--force", action="store_true", help="overwrite an existing --save file")
     a = ap.parse_args(argv)
     if a.live:
         return live(a.save)
@@ -283,6 +284,10 @@ def main(argv) -> int:
     if save is None and not os.environ.get("DISPLAY"):
         save = str(Path(a.bag) / "view.rrd")
         print(f"view: no display; saving {save}")
+    if save and Path(save).exists() and not a.force:
+        print(f"view: {save} exists: --force overwrites it, --save FILE writes elsewhere; nothing was written",
+              file=sys.stderr)
+        return 2
     try:
         n = record_bag(a.bag, save)
     except BagError as exc:

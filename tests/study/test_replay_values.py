@@ -635,3 +635,27 @@ def test_view_of_a_bag_with_one_bad_message(tmp_path, kind):
     assert r.returncode in (0, 2) and topic in r.stderr, (r.returncode, r.stderr)
     if r.returncode == 0:
         assert len(RrdReader(rrd).recordings()) == 1
+
+
+# --- outputs are not overwritten without --force ---
+def test_replay_refuses_an_earlier_replay_without_force(replayed, bag):
+    out = replayed["out"]
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    r = _bvi("replay", bag, "--out", out)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.strip() == (f"replay: {out} exists and is not empty (an earlier replay?): --force overwrites "
+                                "it, --out DIR writes elsewhere; nothing was written")
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+    r = _bvi("replay", bag, "--out", out, "--force")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "replay.json").read_text()) == replayed["json"]
+
+
+def test_view_refuses_an_existing_file_without_force(viewed, bag):
+    rrd = bag.parent / "run.rrd"
+    size, mtime = rrd.stat().st_size, rrd.stat().st_mtime_ns
+    r = _bvi("view", bag, "--save", rrd)
+    assert r.returncode == 2 and r.stderr.strip() == (f"view: {rrd} exists: --force overwrites it, --save FILE "
+                                                      "writes elsewhere; nothing was written")
+    assert (rrd.stat().st_size, rrd.stat().st_mtime_ns) == (size, mtime)
+    assert _bvi("view", bag, "--save", rrd, "--force").returncode == 0
