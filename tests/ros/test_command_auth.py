@@ -114,6 +114,9 @@ def test_rotor_applies_only_commands_signed_with_the_runs_key(tmp_path):
         assert hostile.spin_until(lambda: len(hostile.states) >= n_before + 3, 60)
         assert hostile.states[-1].control_step == 6
         assert {s.control_step for s in hostile.states} == {0, 6}
+        # the actuation in force, as the rotor reports it: step 6's 1 N m, before it zeros
+        assert np.array_equal(np.asarray(hostile.states[-1].torque_nm), np.ones(2 * n_psi))
+        assert np.array_equal(np.asarray(hostile.states[0].torque_nm), np.zeros(2 * n_psi))
         # signed with the run's key but outside the rotor's envelope (case file: 400 N m peak): refused too
         hostile.publish(signer.sign(hostile.command(10, huge, n_psi)))
         assert hostile.spin_until(lambda: hostile.states[-1].rejected_commands == 5, 60)

@@ -22,4 +22,5 @@ float64 residual               # relative periodicity residual of the solution
 float64 trim_residual_n        # thrust residual
 bool converged
 float64 solve_wall_s
+float64[] torque_nm              # [2 x N_psi] actuator torques in force (N m; zeros before the first command)
 uint32 rejected_commands       # /atr/torque_command messages dropped so far: authentication or the rotor's envelope

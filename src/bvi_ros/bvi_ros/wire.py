@@ -66,7 +66,7 @@ def _shapes(type_name: str, msg):
     if type_name == "BladeState":
         npsi, nr, ntm = msg.n_azimuth, msg.n_radial, msg.n_torsion_modes
         return {"cn_m2": (npsi, nr), "torsion_rad": (npsi, nr), "flap_m": (npsi, nr),
-                "lag_m": (npsi, nr), "torsion_modal": (npsi, ntm), "hub_loads": (npsi, 6)}
+                "lag_m": (npsi, nr), "torsion_modal": (npsi, ntm), "hub_loads": (npsi, 6), "torque_nm": (2, npsi)}
     if type_name == "SurfacePressure":
         npsi, npan = msg.n_azimuth, msg.n_chordwise * msg.n_spanwise
         return {"panel_centroid_m": (npsi, npan, 3), "panel_normal": (npsi, npan, 3),

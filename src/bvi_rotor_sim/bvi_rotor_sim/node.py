@@ -167,7 +167,8 @@ class RotorSimNode:
         state = fill(T("BladeState")(), solution, revolution=self.revolution, control_step=self.step,
                      model=self.model, n_azimuth=solution.azimuth_rad.size, n_radial=solution.radius_m.size,
                      n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s,
-                     rejected_commands=self.rejected_commands)
+                     rejected_commands=self.rejected_commands,
+                     torque_nm=np.zeros((2, self.case.n_azimuth)) if self.torque_nm is None else self.torque_nm)
         self.pub_state.publish(stamp(state, t_sim))
         surface = getattr(solution, "surface", None)
         fresh = self._fresh
