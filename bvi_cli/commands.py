@@ -13,6 +13,7 @@ COMMANDS = {
     "run": ("bvi_cli.launch", "run_main", "run the system on any case: run --config FILE"),
     "replay": ("bvi_cli.replay", "main", "offline analysis of a bag: figures + numbers"),
     "view": ("bvi_cli.view", "main", "rerun recording of a bag"),
+    "recover": ("bvi_cli.recorder", "recover_main", "make a killed recorder's bag readable by every reader"),
     "study": ("bvi_cli.study", "main", "reproduce the paper's study and write report/"),
     "bench": ("bvi_cli.bench", "main", "run the benchmarks, write BENCHMARKS.md"),
     "sim": ("bvi_rotor_sim.driver", "main", "rotor simulator standalone driver"),

@@ -455,5 +455,20 @@ class Recorder:
                 self._subs[topic] = None
 
 
+def recover_main(argv) -> int:
+    """`bvi.py recover BAG`: rewrite the MCAP of a bag whose recorder was killed, so every reader opens it."""
+    parser = argparse.ArgumentParser(prog="bvi.py recover", description=recover_main.__doc__.split(": ", 1)[1])
+    parser.add_argument("bag")
+    args = parser.parse_args(argv)
+    try:
+        counts = recover(args.bag)
+    except BagError as exc:
+        print(f"recover: {exc}", file=sys.stderr)
+        return 2
+    print(f"recover: {sum(counts.values())} messages on {len(counts)} topics in {args.bag}")
+    return 0
+
+
 if __name__ == "__main__":
     sys.exit(main())
+

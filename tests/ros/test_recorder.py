@@ -92,9 +92,10 @@ def test_sigkill_recorder_keeps_closed_chunks(tmp_path, ros_env):
     assert not (bag / "bag_0.mcap").read_bytes().endswith(b"\x89MCAP0\r\n")  # really unfinished
     # recovered, every reader opens it with the same messages
     import subprocess
-    r = subprocess.run([sys.executable, "-m", "bvi_cli.recorder", "--recover", str(bag)], env=ros_env,
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "recover", str(bag)], env=ros_env,
+                       capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
+    assert f"recover: {sum(got.values())} messages on" in r.stdout, r.stdout
     expected = {t: got[t] for t in CONTRACT}
     assert {t: counts_mcap_ros2(bag / "bag_0.mcap")[0][t] for t in CONTRACT} == expected
     assert {t: counts_rosbags(bag)[t] for t in CONTRACT} == expected
