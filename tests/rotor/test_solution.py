@@ -54,7 +54,9 @@ def test_solution_has_every_blade_state_field(solutions, case):
     names = [ln.split()[1] for ln in (root / BLADE_STATE).read_text().splitlines()
              if ln.strip() and not ln.startswith("#") and not ln.startswith("std_msgs")]
     s = solutions["full"]
-    for name in names:
+    node_fields = {"rejected_commands", "torque_nm"}  # the rotor node's state: commands dropped, actuation in force
+    assert node_fields <= set(names)
+    for name in set(names) - node_fields:
         assert hasattr(s, name), name
     n, nr = case.n_azimuth, case.n_radial
     for name in ("cn_m2", "torsion_rad", "flap_m", "lag_m"):
