@@ -86,7 +86,8 @@ def test_rotor_applies_only_commands_signed_with_the_runs_key(tmp_path):
     hostile = None
     try:
         hostile = Hostile()
-        assert hostile.spin_until(lambda: hostile.states, 240), log.read_text()
+        # both: the latched RotorInfo and the first BladeState can arrive in either order
+        assert hostile.spin_until(lambda: hostile.states and hostile.info, 240), log.read_text()
         assert hostile.info and hostile.info[-1].commands_authenticated
         assert hostile.states[-1].control_step == 0 and hostile.states[-1].rejected_commands == 0
         huge = np.full(2 * n_psi, 1e6)
