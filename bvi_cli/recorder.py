@@ -377,13 +377,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv[1:])
     if args.recover:
         shutdown()
-        try:
-            counts = recover(args.recover)
-        except BagError as exc:
-            print(f"recorder: {exc}", file=sys.stderr)
-            return 2
-        print(f"recorder: recovered {sum(counts.values())} messages on {len(counts)} topics in {args.recover}")
-        return 0
+        return recover_main([args.recover])
     bag_dir = Path(args.out) if args.out else default_bag_dir(args.case)
     try:
         writer = BagWriter(bag_dir)

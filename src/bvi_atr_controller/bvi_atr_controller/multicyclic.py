@@ -49,12 +49,6 @@ def gains(t_matrix, wz, wu):
     return gz @ t_matrix, gz
 
 
-def update(u_prev, z_prev, t_matrix, wz, wu):
-    """Eq. (6): u_n = Gu u_{n-1} - Gz z_{n-1}."""
-    gu, gz = gains(t_matrix, wz, wu)
-    return gu @ u_prev - gz @ z_prev
-
-
 def cost(z, u, wz, wu) -> float:
     """J = z'Wz z + u'Wu u."""
     return float(z @ wz @ z + u @ wu @ u)
@@ -256,8 +250,7 @@ class Controller:
                         f"last step: the best measured point (J {j_b:.6g}) is commanded")
         else:
             try:
-                du_law, on_boundary = (bounded_step(g, h, self.radius) if self.trust is not None
-                                       else (-np.linalg.solve(h, g), False))
+                du_law, on_boundary = bounded_step(g, h, self.radius)  # radius inf: the paper's full Eq. 6 step
                 u_new, lim_msg = self.limit_step(self._feasible_start(u_b), u_b + du_law)
             except np.linalg.LinAlgError:
                 return self._result(t_start, state=ControlState.FAULT, **common,
