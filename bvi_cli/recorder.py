@@ -391,6 +391,7 @@ def main(argv=None) -> int:
     from bvi_ros.runtime import spin_until
     try:
         spin_until(recorder.node, stop)
+        recorder.drain()
     finally:
         writer.close()
         n = sum(writer.counts.values())
@@ -415,6 +416,25 @@ class Recorder:
         self._extra = set(extra)
         self.node.create_timer(0.5, self._discover)
         self.node.create_timer(0.2, self.writer.maybe_flush)
+
+    def drain(self, quiet_s: float = 0.5, limit_s: float = 5.0):
+        """After the stop signal: take what the readers already hold (a message published just before the
+        launcher stopped the producers) until nothing arrives for quiet_s, at most limit_s."""
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        if not rclpy.ok():
+            return
+        executor = SingleThreadedExecutor()
+        executor.add_node(self.node)
+        end, quiet_end = time.monotonic() + limit_s, time.monotonic() + quiet_s
+        try:
+            while time.monotonic() < min(end, quiet_end):
+                before = sum(self.writer.counts.values())
+                executor.spin_once(timeout_sec=0.05)
+                if sum(self.writer.counts.values()) != before:
+                    quiet_end = time.monotonic() + quiet_s
+        finally:
+            executor.remove_node(self.node)
 
     def _subscribe(self, topic, type_name, profile):
         writer = self.writer

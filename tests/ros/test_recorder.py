@@ -157,3 +157,19 @@ def test_republish_rerecords_the_same_bytes(tmp_path, ros_env):
             assert _in_order_subset(again[t], original[t]), t
         else:
             assert again[t] == original[t], t
+
+
+def test_recorder_drains_what_its_readers_hold_after_the_stop_signal(tmp_path, ros_env):
+    """Messages delivered to the recorder's readers but not yet taken when the stop signal comes (the last
+    noise map of a run, published just before the launcher stops the nodes) are written: drain() takes
+    them all; without it none of them would be."""
+    import subprocess
+    probe = str(ROOT / "tests/ros/recorder_drain_probe.py")
+    out = {}
+    for flag in ("", "--no-drain"):
+        proc = subprocess.run([sys.executable, probe, "8"] + ([flag] if flag else []), env=ros_env, cwd=ROOT,
+                              capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        out[flag] = proc.stdout
+    assert "written 8" in out[""], out
+    assert "written 0" in out["--no-drain"], out

@@ -177,6 +177,12 @@ def test_quick_study_end_to_end(tmp_path):
     assert d["control_full"] < 0.3, numbers["control_full"]
     j = numbers["control_full"]["cost_history"]
     assert numbers["control_full"]["steps"][-1]["best_cost"] <= j[0]
+    # Regression pin (not a physics bound): every headline number against the recorded run named in the pin
+    from bvi_cli.study_pin import compare
+    pin = json.loads((ROOT / "tests/study/quick_study_pin.json").read_text())
+    moved = compare(numbers, pin)
+    assert not moved, (f"headline numbers moved from the pin of {pin['commit']} (a change that means it writes a "
+                       "new pin, `python3 -m bvi_cli.study_pin`, and says why in its commit):\n" + "\n".join(moved))
 
 
 def test_identification_quality_counts_only_the_weighted_outputs(tmp_path):
