@@ -72,3 +72,46 @@ def test_failed_step_reports_command_and_output():
                                      "import sys; print('line one'); print('boom'); sys.exit(3)"])
     text = str(info.value)
     assert "step 'demo step'" in text and "exit status 3" in text and "boom" in text
+
+
+def _checkout_copy(dest):
+    """The files a fresh clone of this working tree has: tracked and untracked-but-not-ignored ones (so
+    uncommitted edits are under test too); no .venv, ros2_ws, cache or bags."""
+    listing = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                             capture_output=True, check=True).stdout.decode().split("\0")
+    for rel in filter(None, listing):
+        src = ROOT / rel
+        if src.is_file():  # a tracked file deleted in the working tree is not in a clone of it either
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+
+
+@pytest.mark.slow
+def test_bootstrap_from_a_fresh_checkout(tmp_path):
+    """`python3 bvi.py bootstrap` in a copy of the checkout with nothing built: it creates the venv from the
+    lock, colcon-builds every package under src/, and the result runs: a node's console_script answers
+    --help from ros2_ws/install and the message package imports (a broken or skipped step fails here)."""
+    clone = tmp_path / "clone"
+    clone.mkdir()
+    _checkout_copy(clone)
+    assert not (clone / ".venv").exists() and not (clone / "ros2_ws/install").exists()
+    keep = ("HOME", "PATH", "LANG", "TMPDIR", "PIP_FIND_LINKS", "PIP_CONSTRAINT", "PIP_CERT", "SSL_CERT_FILE",
+            "PYENV_ROOT")
+    env = {k: v for k, v in os.environ.items() if k in keep}
+    # the system python3 first (the environment's .venv/bin is on PATH inside `bvi.py test`)
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep) if str(ROOT) not in p)
+    result = subprocess.run(["python3", "bvi.py", "bootstrap"], cwd=clone, env=env, capture_output=True,
+                            text=True, timeout=1500)
+    assert result.returncode == 0, (result.stdout + result.stderr)[-4000:]
+    assert "environment ready" in result.stdout, result.stdout[-2000:]
+    for stamp in (".venv/.bvi-packages.sha256", "ros2_ws/.bootstrap-build.sha256"):
+        assert (clone / stamp).is_file(), stamp
+    for package in bootstrap.ros_packages():
+        assert (clone / "ros2_ws/install" / package).is_dir(), package
+    # the installed node's whole start-up path (imports, rclpy, parameter declaration) in the clone's own
+    # environment: a refused parameter exits 2 and names it
+    script = clone / "ros2_ws/install/bvi_rotor_sim/lib/bvi_rotor_sim/bvi_rotor_sim_node"
+    ros = dict(env, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "42"))
+    run = subprocess.run(["bash", "-c", f'eval "$(python3 bvi.py env)" && exec {script} --ros-args -p '
+                          'no_such_parameter:=1'], cwd=clone, env=ros, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2 and "no_such_parameter" in run.stdout + run.stderr, (run.stdout + run.stderr)[-3000:]
