@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from bvi_rotor_sim.inflow import INFLOW_MODELS
-from bvi_atr_controller.states import BEFORE_LOOP, STEP_FIELDS, STEP_STATES, ControlState, step_line
+from bvi_atr_controller.states import NO_MEASUREMENT, STEP_FIELDS, STEP_STATES, ControlState, step_line
 
 from .processes import ROOT, Child, isolated_env, node_command
 
@@ -92,6 +92,7 @@ class Monitor:
         sub = lambda t, n, cb: self.node.create_subscription(T(n), t, cb, topic_qos(t))
         self.status, self.harmonics, self.maps, self.commands = [], [], [], []
         self.revolution, self.control_step, self.info = -1, 0, None
+        self.actuation, self.peak_torque_nm = "command", 0.0  # what the rotor applies (its watchdog may ramp)
         self.rejected_commands = 0  # /atr/torque_command messages the rotor dropped (authentication)
         sub("/atr/status", "ControlStatus", self.status.append)
         sub("/acoustics/bpf_harmonics", "BpfHarmonics", self.harmonics.append)
@@ -107,6 +108,8 @@ class Monitor:
     def _on_state(self, msg):
         self.revolution, self.control_step = msg.revolution, msg.control_step
         self.rejected_commands = msg.rejected_commands
+        self.actuation = msg.actuation or "command"
+        self.peak_torque_nm = float(np.max(np.abs(msg.torque_nm), initial=0.0))
 
 
 def _fmt_s(s: float) -> str:
@@ -333,6 +336,7 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
     outcome, detail = "running", ""
     t_ident_end = None
     reported = set()
+    deaths = {}  # node -> (elapsed s, exit status) of each node that died while the run went on
     while True:
         executor.spin_once(timeout_sec=0.1)
         elapsed = time.perf_counter() - t0
@@ -347,7 +351,7 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
                 elif st.state == ControlState.SETTLING:
                     print(f"[{_fmt_s(elapsed)}] {st.message}", flush=True)
                 elif st.state != ControlState.FAULT:
-                    steps = [s for s in monitor.status if s.state not in BEFORE_LOOP | {ControlState.FINISHED}]
+                    steps = [s for s in monitor.status if s.state not in NO_MEASUREMENT | {ControlState.FINISHED}]
                     per = (elapsed - t_ident_end) / max(1, len(steps))
                     print(f"[{_fmt_s(elapsed)}] control step {st.control_step} at revolution {monitor.revolution}: "
                           f"J {st.cost:.5g}, state {st.state}, {st.message[:90]}; ~{per:.1f} s per step" +
@@ -376,11 +380,20 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
                 state = (f"revolution {monitor.revolution}, control step in force {monitor.control_step}, "
                          f"{len(monitor.harmonics)} spectra received")
             last = monitor.status[-1] if monitor.status else None
-            print(f"[{_fmt_s(elapsed)}] {state}" + (f"; controller: {last.state}" if last else ""), flush=True)
+            if "controller" in deaths:
+                state += f"; controller: died at {_fmt_s(deaths['controller'][0])} (exit {deaths['controller'][1]})"
+            elif last:
+                state += f"; controller: {last.state}"
+            if monitor.actuation != "command":
+                state += f"; rotor: {monitor.actuation} (peak torque {monitor.peak_torque_nm:.3g} N m)"
+            print(f"[{_fmt_s(elapsed)}] {state}", flush=True)
         dead = [n for n, c in children.items() if not c.alive() and n != "view" and n not in reported]
         if dead and keep_going:
             reported.update(dead)
-            print(f"[{_fmt_s(elapsed)}] node(s) died: {', '.join(dead)}; the others keep running", flush=True)
+            deaths.update({n: (elapsed, children[n].proc.returncode) for n in dead})
+            print(f"[{_fmt_s(elapsed)}] node(s) died: " + ", ".join(f"{n} (exit {children[n].proc.returncode})"
+                                                                  for n in dead) + "; the others keep running",
+                  flush=True)
         elif dead:
             outcome = "node died"
             detail = ", ".join(f"{n} (exit {children[n].proc.returncode}): " + " | ".join(children[n].lines[-3:])
@@ -393,7 +406,7 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
         if elapsed > timeout_s:
             outcome, detail = "timeout", f"no result after {timeout_s:.0f} s"
             break
-    return {"outcome": outcome, "detail": detail, "identification_s": t_ident_end}
+    return {"outcome": outcome, "detail": detail, "identification_s": t_ident_end, "deaths": deaths}
 
 
 def summarise(monitor, result, wall_s, bag) -> dict:
@@ -405,6 +418,8 @@ def summarise(monitor, result, wall_s, bag) -> dict:
            "identification_s": result["identification_s"], "control_steps": len(steps),
            "revolutions": monitor.revolution + 1, "final_control_step": final_cmd,
            "rejected_commands": int(monitor.rejected_commands),
+           "nodes_died": {n: {"at_s": float(t), "exit": code} for n, (t, code) in result.get("deaths", {}).items()},
+           "rotor_actuation": monitor.actuation, "rotor_peak_torque_nm": monitor.peak_torque_nm,
            "bag": str(bag) if bag else None}
     if base:
         out["baseline_bvispl_db"], out["baseline_oaspl_db"] = base[-1].bvispl_db[0], base[-1].oaspl_db[0]
@@ -455,6 +470,11 @@ def print_summary(s: dict):
         rows.append(("final J (settled final command)", f"{s['final_cost']:.5g}"))
     rows.append(("control steps / revolutions", f"{s['control_steps']} / {s['revolutions']}"))
     rows.append(("commands dropped by the rotor (not signed with the run's key)", str(s.get("rejected_commands", 0))))
+    for name, d in s.get("nodes_died", {}).items():
+        rows.append((f"died: {name}", f"at {_fmt_s(d['at_s'])}, exit {d['exit']}"))
+    if s.get("rotor_actuation", "command") != "command":
+        rows.append(("rotor actuation at the end", f"{s['rotor_actuation']} (peak torque "
+                                                  f"{s['rotor_peak_torque_nm']:.3g} N m)"))
     if s["identification_s"] is not None:
         rows.append(("wall: identification (incl. start-up)", _fmt_s(s["identification_s"])))
     if s["step_compute_s"]:

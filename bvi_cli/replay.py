@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bvi_atr_controller.states import BEFORE_LOOP
+from bvi_atr_controller.states import NO_MEASUREMENT
 
 from .recorder import BagError, bag_file, read_arrays, read_messages
 
@@ -82,7 +82,7 @@ def analyse(run) -> dict:
         out["map_controlled"] = m1
         if m0 is not None and m0["bvispl_db"].shape == m1["bvispl_db"].shape:
             out["map_difference"] = {f: m1[f] - m0[f] for f in ("bvispl_db", "oaspl_db")}
-    steps = [s for s in run["status"] if s["state"] not in BEFORE_LOOP]
+    steps = [s for s in run["status"] if s["state"] not in NO_MEASUREMENT]
     out["history"] = {"control_step": [int(s["control_step"]) for s in steps],
                       "state": [s["state"] for s in steps], "cost": [float(s["cost"]) for s in steps],
                       "u_rad": [s["u_rad"].tolist() for s in steps], "z_db": [s["z_db"].tolist() for s in steps]}

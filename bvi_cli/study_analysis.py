@@ -5,7 +5,7 @@ Uncontrolled = the last revolution under control step 0, controlled = the last u
 Table 2/3 layout of u, N_b/rev hub loads, the region behind the rotor, the controller cost per step.
 """
 import numpy as np
-from bvi_atr_controller.states import BEFORE_LOOP, STEP_FIELDS, STEP_STATES, ControlState
+from bvi_atr_controller.states import NO_MEASUREMENT, STEP_FIELDS, STEP_STATES, ControlState
 
 from .replay import _pick, analyse, final_step, load_run
 
@@ -77,10 +77,10 @@ def analyse_bag(bag) -> dict:
     out["steps"] = [{k: (s.get(k, "") if k == "state" else int(s.get(k, 0)) if k == "control_step" else
                          float(s.get(k, np.nan))) for k in STEP_FIELDS} for s in steps]
     out["cost_history"] = [float(s["cost"]) for s in run["status"]
-                           if s["state"] not in BEFORE_LOOP | {ControlState.FAULT}]
+                           if s["state"] not in NO_MEASUREMENT | {ControlState.FAULT}]
     final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)
     out["u_final_rad"] = np.asarray(final_u).tolist()
-    zs = [s["z_db"] for s in run["status"] if s["state"] not in BEFORE_LOOP | {ControlState.FAULT}
+    zs = [s["z_db"] for s in run["status"] if s["state"] not in NO_MEASUREMENT | {ControlState.FAULT}
           and np.all(np.isfinite(s["z_db"]))]
     out["z_final_db"] = np.asarray(zs[-1]).tolist() if zs else None
     out["u_deg"] = {n: float(v) for n, v in zip(U_NAMES, np.rad2deg(np.asarray(final_u)))}

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from bvi_atr_controller.states import BEFORE_LOOP
+from bvi_atr_controller.states import NO_MEASUREMENT
 
 from .recorder import BagError, bag_file, read_arrays
 
@@ -210,7 +210,7 @@ class RunLogger:
 
     def _atr_status(self, d):
         import rerun as rr
-        if d["state"] in BEFORE_LOOP:
+        if d["state"] in NO_MEASUREMENT:
             rr.log("/control/log", rr.TextLog(f"{d['state']}: {d['message']}"))
             return
         rr.log("/control/cost", rr.Scalars(float(d["cost"])))

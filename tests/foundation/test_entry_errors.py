@@ -275,8 +275,9 @@ def test_node_dying_with_keep_going(tmp_path):
     shown = f"exit {code}\n--- stdout\n{stdout}\n--- stderr\n{stderr}"
     assert code == 1, shown
     assert "Traceback" not in stdout + stderr, shown
-    assert re.search(r"node\(s\) died: controller; the others keep running", stdout), shown
+    assert re.search(r"node\(s\) died: controller \(exit -9\); the others keep running", stdout), shown
     assert _outcome(stdout) == "timeout no result after 8 s", shown
+    assert re.search(r"died: controller +at \d+\.\d s, exit -9", stdout), shown  # the summary says when
 
 
 # --- the launcher: values its options should refuse ---------------------------------------------------

@@ -73,8 +73,12 @@ class ControllerNode:
         self.pub_cmd = self.node.create_publisher(T("AtrCommand"), "/atr/torque_command",
                                                   topic_qos("/atr/torque_command"))
         self.pub_status = self.node.create_publisher(T("ControlStatus"), "/atr/status", topic_qos("/atr/status"))
+        from rclpy.event_handler import SubscriptionEventCallbacks
         self.node.create_subscription(T("BpfHarmonics"), "/acoustics/bpf_harmonics", self._on_harmonics,
-                                      topic_qos("/acoustics/bpf_harmonics"))
+                                      topic_qos("/acoustics/bpf_harmonics"), event_callbacks=SubscriptionEventCallbacks(
+                                          liveliness=self._on_acoustics_writers))
+        self.acoustics_alive = 0
+        self.last_state = ControlState.IDENTIFYING
         self.node.create_subscription(T("RotorInfo"), "/rotor/info", self._on_info, topic_qos("/rotor/info"))
         self.info = None
         self.measurements = []
@@ -89,6 +93,20 @@ class ControllerNode:
     def _on_harmonics(self, msg):
         self.measurements.append(msg)
 
+    def _on_acoustics_writers(self, info):
+        """Liveliness of the harmonics writer: the loop only acts on measurements, so without the acoustics it
+        holds the command in force; say so (log and /atr/status) when the writer goes and when it returns."""
+        was, self.acoustics_alive = self.acoustics_alive, info.alive_count
+        if was > 0 and info.alive_count == 0:
+            text = "acoustics lost (/acoustics/bpf_harmonics writer not alive): holding the command in force"
+        elif was == 0 and info.alive_count > 0 and self.last_state != ControlState.IDENTIFYING:
+            text = f"acoustics back: the loop goes on ({self.last_state}) with its next settled measurement"
+        else:
+            return
+        self.node.get_logger().warning(text)
+        if info.alive_count == 0:
+            self._status(ControlState.HOLDING, text)
+
     def _status(self, state, message="", result=None, z=None, cost=np.nan):
         msg = message_class("bvi_msgs/msg/ControlStatus")()
         if result is not None:
@@ -98,6 +116,8 @@ class ControllerNode:
                  u_rad=np.zeros(8) if self.controller is None else self.controller.u,
                  z_db=np.full(12, np.nan) if z is None else z, cost=cost)
         msg.state, msg.message = state, message or msg.message
+        if state != ControlState.HOLDING:
+            self.last_state = state
         self.pub_status.publish(stamp(msg, self.sim_time_s))
 
     def _log(self, text):

@@ -14,10 +14,12 @@ class ControlState(enum.StrEnum):
     STEP_LIMIT = "step_limit"  # the last allowed control step (max_steps) without convergence
     FAULT = "fault"  # identification failed, or too many measurements in a row were rejected
     FINISHED = "finished"  # the final measurement under the last command
+    HOLDING = "holding"  # the acoustics is gone (no harmonics writer alive): the command in force stays
 
 
 # States before the loop's first control step, and the states that report a control step taken.
 BEFORE_LOOP = frozenset({ControlState.IDENTIFYING, ControlState.SETTLING})
+NO_MEASUREMENT = BEFORE_LOOP | {ControlState.HOLDING}  # statuses that carry no measurement of the loop
 STEP_STATES = frozenset({ControlState.CONTROLLING, ControlState.CONVERGED, ControlState.STEP_UNDONE,
                          ControlState.REJECTED, ControlState.STEP_LIMIT})
 

@@ -24,3 +24,4 @@ bool converged
 float64 solve_wall_s
 float64[] torque_nm              # [2 x N_psi] actuator torques in force (N m; zeros before the first command)
 uint32 rejected_commands       # /atr/torque_command messages dropped so far: authentication or the rotor's envelope
+string actuation               # why torque_nm is what it is: "command" (the last accepted command, or none yet), "ramp k/N: controller lost", "zero: controller lost" (bvi_rotor_sim.watchdog)

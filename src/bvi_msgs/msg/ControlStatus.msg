@@ -9,6 +9,7 @@ string STATE_REJECTED="rejected"
 string STATE_STEP_LIMIT="step_limit"
 string STATE_FAULT="fault"
 string STATE_FINISHED="finished"
+string STATE_HOLDING="holding"
 std_msgs/Header header
 uint32 control_step
 float64[] u_rad                # [8]

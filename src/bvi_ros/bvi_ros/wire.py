@@ -137,8 +137,23 @@ def qos(kind: str):
     raise ValueError(f"unknown QoS kind {kind!r}")
 
 
+# Liveliness (AUTOMATIC, DDS-asserted) on the two writers whose loss needs a safe state: the rotor ramps its
+# torques to zero when the command writer is gone, the controller holds and reports when the harmonics
+# writer is. A lease, not a deadline: commands are minutes apart and none come during identification.
+# 5 s: a killed process is seen within it, a loaded 2-core machine does not miss it (asserted by DDS threads).
+LIVELINESS_LEASE_S = 5.0
+WATCHED_TOPICS = ("/atr/torque_command", "/acoustics/bpf_harmonics")
+
+
 def topic_qos(topic: str):
-    return qos(TOPICS[topic][1])
+    """The contract's QoS of a topic (its kind), with liveliness on WATCHED_TOPICS."""
+    profile = qos(TOPICS[topic][1])
+    if topic in WATCHED_TOPICS:
+        from rclpy.duration import Duration
+        from rclpy.qos import LivelinessPolicy
+        profile.liveliness = LivelinessPolicy.AUTOMATIC
+        profile.liveliness_lease_duration = Duration(seconds=LIVELINESS_LEASE_S)
+    return profile
 
 
 def message_class(type_name: str):

@@ -13,6 +13,9 @@ command. Without a controller it keeps running on the last command.
 With `command_key_file` set (the launcher always sets it) only commands signed with that run's key are
 applied (bvi_ros.command_auth); the others are dropped, logged (at most one line per 10 s) and counted
 in BladeState.rejected_commands.
+Watchdog (bvi_rotor_sim.watchdog): when the /atr/torque_command writer loses its DDS liveliness and the
+controller has not reported a normal end on /atr/status, the torques ramp to zero over
+`watchdog_ramp_revolutions` revolutions (one solve each); BladeState.actuation says which.
 """
 import sys
 import time
@@ -22,6 +25,7 @@ import numpy as np
 from bvi_rotor_sim.envelope import envelope_violation
 from bvi_rotor_sim.inflow import INFLOW_MODELS
 from bvi_rotor_sim.response import RotorResponse
+from bvi_rotor_sim.watchdog import CommandWatchdog
 from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
 from bvi_ros.runtime import ParameterError, declare, interruptible, node_main
 from bvi_ros.command_auth import CommandAuthError, CommandVerifier, RejectLog, load_key_file
@@ -49,6 +53,10 @@ PARAMETERS = [
      "only /atr/torque_command messages signed with it are applied, the others are dropped and counted; "
      "empty = every command is applied unchecked, as before authentication (any process on the domain "
      "can command the rotor)", None),
+    # Choice: 3 revolutions, the settling time the controller waits after a command (controller.yaml
+    # settling_revolutions' order): the actuators do not step, and a bag shows the ramp.
+    ("watchdog_ramp_revolutions", 3, "when the controller is gone without a normal end, ramp the torques to "
+     "zero over this many revolutions (0 = hold the last command)", (0, 1000)),
 ]
 
 
@@ -92,8 +100,14 @@ class RotorSimNode:
         self.pub_surface = self.node.create_publisher(T("SurfacePressure"), "/rotor/surface_pressure",
                                                       topic_qos("/rotor/surface_pressure"))
         self.pub_clock = self.node.create_publisher(message_class(CLOCK_TOPIC[1]), CLOCK_TOPIC[0], qos("clock"))
+        from rclpy.event_handler import SubscriptionEventCallbacks
+        self.watchdog = CommandWatchdog(self.p["watchdog_ramp_revolutions"])
+        self.actuation = "command"
         self.node.create_subscription(T("AtrCommand"), "/atr/torque_command", self._on_command,
-                                      topic_qos("/atr/torque_command"))
+                                      topic_qos("/atr/torque_command"), event_callbacks=SubscriptionEventCallbacks(
+                                          liveliness=self._on_command_writers))
+        self.node.create_subscription(T("ControlStatus"), "/atr/status",
+                                      lambda m: self.watchdog.status(m.state), topic_qos("/atr/status"))
         self.verifier = None
         if self.p["command_key_file"]:
             try:
@@ -125,6 +139,13 @@ class RotorSimNode:
                 return
         if self.pending is None or msg.control_step >= self.pending.control_step:
             self.pending = msg
+
+    def _on_command_writers(self, info):
+        self.watchdog.liveliness(info.alive_count, time.monotonic())
+        if self.watchdog.controller_lost:
+            self.node.get_logger().warning(
+                f"revolution {self.revolution}: the /atr/torque_command writer lost its liveliness without a normal "
+                f"end of the controller: torques ramp to zero over {self.watchdog.ramp_revolutions} revolutions")
 
     def _log(self, text):
         self.node.get_logger().info(text)
@@ -167,7 +188,7 @@ class RotorSimNode:
         state = fill(T("BladeState")(), solution, revolution=self.revolution, control_step=self.step,
                      model=self.model, n_azimuth=solution.azimuth_rad.size, n_radial=solution.radius_m.size,
                      n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s,
-                     rejected_commands=self.rejected_commands,
+                     rejected_commands=self.rejected_commands, actuation=self.actuation,
                      torque_nm=np.zeros((2, self.case.n_azimuth)) if self.torque_nm is None else self.torque_nm)
         self.pub_state.publish(stamp(state, t_sim))
         surface = getattr(solution, "surface", None)
@@ -208,10 +229,20 @@ class RotorSimNode:
             if self.pending is not None and self.pending.control_step != self.step:
                 msg, self.pending = self.pending, None
                 if self._apply(msg):
+                    self.watchdog.command_applied()
+                    self.actuation = "command"
                     self._log(f"revolution {self.revolution}: applying control step {self.step}")
                     self.solution, wall = self._solve(self.torque_nm)
             elif self.pending is not None:
                 self.pending = None
+            act = self.watchdog.next(self.torque_nm, time.monotonic())
+            if act.torque_nm is not self.torque_nm:
+                self.torque_nm, self.actuation = act.torque_nm, act.note
+                self._log(f"revolution {self.revolution}: {act.note}: peak torque "
+                          f"{float(np.max(np.abs(act.torque_nm))):.3g} N m")
+                self.solution, wall = self._solve(self.torque_nm)
+            else:
+                self.actuation = act.note
             self._publish(self.solution, wall)
             if self.revolution % 20 == 0:
                 self._log(f"revolution {self.revolution}, control step {self.step}")
