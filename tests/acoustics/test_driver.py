@@ -35,7 +35,11 @@ def test_driver_writes_signals_spectra_maps_and_difference(tmp_path):
     assert s["max_resolved_harmonic"] >= 40 and len(s["z_db"]) == 12 and not s["warnings"]
     with np.load(out / "noise_map_difference.npz") as d:
         assert d["bvispl_db"].shape == (13, 17)
-        assert d["bvispl_db"].min() < -0.1  # removing the BVI impulses lowers BVISPL somewhere
+        # Removing the synthetic BVI impulses leaves a smooth loading with nothing in BPF 6-40 but leakage
+        # (measured: BVISPL -47 to -211 dB everywhere, OASPL -0.16 to -68 dB): BVISPL falls everywhere by
+        # far more than 20 dB, OASPL, which the low harmonics dominate, falls or stays (never rises).
+        assert d["bvispl_db"].max() < -20.0, d["bvispl_db"].max()
+        assert -120.0 < d["oaspl_db"].min() and d["oaspl_db"].max() <= 0.0, (d["oaspl_db"].min(), d["oaspl_db"].max())
     with np.load(out / "mic_signals.npz") as d:
         assert str(d["names"][0]) == "controller_mic" and d["thickness_pa"].shape == (2, 720)
 

@@ -250,9 +250,16 @@ def test_nose_up_torque_twists_the_blade_nose_up(solutions, case):
                      initial=base)
     dtip = s1.tip_torsion_rad - s0.tip_torsion_rad
     assert np.all(dtip > 0)
-    # order of magnitude: static twist of a cantilever GJ under 20 N m, at least a fraction of it
+    # Two 10 N m torques at 1.5 and 1.8 m on a cantilever of stiffness GJ from the clamp: static tip twist
+    # sum T (r_k - r_clamp) / GJ. Rotation stiffens torsion (propeller moment): quasi-static, the twist falls
+    # by (f_T non-rotating / f_T rotating)^2 of the first torsion mode (0.962 here; measured 0.977: the rest
+    # is the aerodynamic pitch stiffness and the 1/rev dynamics). Within 5 % of that, and below static.
+    from bvi_rotor_sim.structure import natural_modes
     static = 10.0 * (1.5 - case.clamp_radius_m + 1.8 - case.clamp_radius_m) / case.torsion_stiffness_n_m2
-    assert 0.2 * static < dtip.mean() < 1.5 * static
+    f_t = [next(m.frequency_hz for m in natural_modes(case, omega_rad_s=om) if m.name.startswith("torsion"))
+           for om in (1e-6, case.omega_rad_s)]
+    assert dtip.mean() / static == pytest.approx((f_t[0] / f_t[1]) ** 2, rel=0.05)
+    assert dtip.max() < static
     assert np.allclose(s1.tip_torsion_rad, s1.torsion_rad[:, -1], atol=0.1 * np.abs(s1.tip_torsion_rad).max())
 
 
