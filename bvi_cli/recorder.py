@@ -308,6 +308,44 @@ def read_arrays(path, topics=None, skipped=None):
         yield topic, t, msg, values
 
 
+def completeness(path) -> list:
+    """How a bag falls short of its own metadata.yaml, one line each (empty = complete): topics with fewer
+    readable messages than the metadata counts (a truncated or damaged file), and a recorder that never
+    closed the bag (killed: what it received after its last flush is not in the file). A bare .mcap file
+    has no metadata to compare with."""
+    file = bag_file(path)
+    meta_path = file.parent / "metadata.yaml"
+    if not meta_path.is_file():
+        return []
+    info = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
+    expected = {t["topic_metadata"]["name"]: int(t.get("message_count", 0))
+                for t in info.get("topics_with_message_count", [])}
+    found = {}
+    for topic, _, _, _ in read_messages(file):
+        found[topic] = found.get(topic, 0) + 1
+    out = [f"{topic}: {found.get(topic, 0)} of the {n} messages its metadata counts are readable"
+           for topic, n in sorted(expected.items()) if found.get(topic, 0) < n]
+    custom = info.get("custom_data") or {}
+    if custom.get("recorder") == "bvi_cli.recorder" and custom.get("finished") != "true" \
+            and custom.get("recovered") != "true":
+        out.append("the recorder did not close the bag (killed?): messages after its last flush are missing")
+    return out
+
+
+def report_completeness(path, prog: str, skipped=(), strict: bool = False) -> bool:
+    """Print (stderr) how a bag is incomplete (completeness) and its undecodable messages (`skipped` of
+    read_arrays); True when the caller may go on: always, except with `strict` and something to report."""
+    problems = completeness(path) + [f"{topic}: a malformed message at log time {t} ns skipped ({why})"
+                                     for topic, t, why in skipped]
+    for line in problems:
+        print(f"{prog}: warning: bag {path} is incomplete: {line}", file=sys.stderr, flush=True)
+    if problems and strict:
+        print(f"{prog}: --strict: {len(problems)} problem(s) with the bag; nothing was written", file=sys.stderr,
+              flush=True)
+        return False
+    return True
+
+
 def recover(path) -> dict:
     """Rewrite the MCAP of a bag whose recorder was killed (no summary/footer) from its readable
     records, so that every MCAP reader opens it; the original is kept as <file>.truncated.

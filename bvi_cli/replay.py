@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from bvi_atr_controller.states import NO_MEASUREMENT
 
-from .recorder import BagError, bag_file, read_arrays, read_messages
+from .recorder import BagError, bag_file, read_arrays, read_messages, report_completeness
 
 R_OVER_R = 0.87  # the paper's station for Cn*M^2 (Figs 3-5, 9)
 
@@ -235,6 +235,8 @@ def main(argv) -> int:
     ap.add_argument("--republish", action="store_true", help="play the bag onto ROS topics")
     ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (> 0)")
     ap.add_argument("--force", action="store_true", help="overwrite an earlier replay's outputs in the folder")
+    ap.add_argument("--strict", action="store_true", help="exit 1 (writing nothing) when the bag is incomplete "
+                    "against its metadata or holds malformed messages; without it they are warnings")
     a = ap.parse_args(argv)
     out = Path(a.out) if a.out else Path(a.bag) / "replay"
     if not a.republish and not a.force and out.is_dir() and any(out.iterdir()):
@@ -248,7 +250,10 @@ def main(argv) -> int:
                 print(f"replay: --rate {a.rate}: must be > 0", file=sys.stderr)
                 return 2
             return republish(a.bag, a.rate)
-        res = analyse(load_run(a.bag))
+        run = load_run(a.bag)
+        if not report_completeness(a.bag, "replay", run["skipped"], a.strict):
+            return 1
+        res = analyse(run)
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2

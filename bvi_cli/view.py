@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from bvi_atr_controller.states import NO_MEASUREMENT
 
-from .recorder import BagError, bag_file, read_arrays
+from .recorder import BagError, bag_file, read_arrays, report_completeness
 
 R_OVER_R = 0.87
 
@@ -219,8 +219,9 @@ class RunLogger:
         rr.log("/control/log", rr.TextLog(f"step {d['control_step']} {d['state']}: {d['message']}"))
 
 
-def record_bag(bag, save_path=None) -> Path:
-    """Build the recording of a bag; saved to save_path (or spawned when a display exists)."""
+def record_bag(bag, save_path=None, skipped=None) -> Path:
+    """Build the recording of a bag; saved to save_path (or spawned when a display exists). `skipped`
+    (a list) collects the malformed messages left out (read_arrays)."""
     import rerun as rr
     bag_file(bag)
     rr.init("bvi_rotor_noise", spawn=False)
@@ -230,7 +231,7 @@ def record_bag(bag, save_path=None) -> Path:
         rr.spawn(default_blueprint=blueprint())
     logger = RunLogger()
     n = 0
-    for topic, _, msg, values in read_arrays(bag):
+    for topic, _, msg, values in read_arrays(bag, skipped=skipped):
         logger.on_message(topic, msg, values)
         n += 1
     logger.finish()
@@ -274,6 +275,8 @@ def main(argv) -> int:
     ap.add_argument("--save", help="write FILE.rrd instead of opening the viewer")
     ap.add_argument("--live", action="store_true", help="stream the running system's topics")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --save file")
+    ap.add_argument("--strict", action="store_true", help="exit 1 (writing nothing) when the bag is incomplete "
+                    "against its metadata or holds malformed messages; without it they are warnings")
     a = ap.parse_args(argv)
     if a.live:
         return live(a.save)
@@ -289,10 +292,20 @@ def main(argv) -> int:
               file=sys.stderr)
         return 2
     try:
-        n = record_bag(a.bag, save)
+        bag_file(a.bag)
+        skipped = []
+        if a.strict:  # a first pass, so that nothing is written from a bag --strict refuses
+            for _ in read_arrays(a.bag, skipped=skipped):
+                pass
+        if not report_completeness(a.bag, "view", skipped, a.strict):
+            return 1
+        skipped = []
+        n = record_bag(a.bag, save, skipped)
     except BagError as exc:
         print(f"view: {exc}", file=sys.stderr)
         return 2
+    if skipped:
+        print(f"view: warning: {len(skipped)} malformed message(s) of {a.bag} left out", file=sys.stderr)
     print(f"view: {n} messages -> {save or 'viewer'}")
     return 0
 

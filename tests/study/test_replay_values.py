@@ -414,6 +414,26 @@ def test_replay_of_a_truncated_bag_keeps_what_was_written(tmp_path, replayed):
     assert json.loads((out / "replay.json").read_text()) == replayed["json"]
     for name in ("cn_m2_087R.csv", "control_history.csv"):
         assert (out / name).read_text() == (replayed["out"] / name).read_text(), name
+    # ... and says the bag is short of its metadata: the step-3 status and blade state are lost
+    warned = [l for l in r.stderr.splitlines() if "is incomplete" in l]
+    assert any("/atr/status:" in l and "of the" in l for l in warned), r.stderr
+    assert any("/rotor/blade_state:" in l for l in warned), r.stderr
+    # --strict: the same bag is refused, exit 1, nothing written
+    strict_out = tmp_path / "strict"
+    r = _bvi("replay", bag, "--out", strict_out, "--strict")
+    assert r.returncode == 1 and "--strict" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert not strict_out.exists() or not any(strict_out.iterdir())
+    rrd = tmp_path / "strict.rrd"
+    r = _bvi("view", bag, "--save", rrd, "--strict")
+    assert r.returncode == 1 and "is incomplete" in r.stderr and not rrd.exists(), r.stderr
+
+
+def test_replay_and_view_strict_accept_a_complete_bag(tmp_path, bag):
+    """--strict on a complete bag: no warning, exit 0."""
+    r = _bvi("replay", bag, "--out", tmp_path / "replay", "--strict")
+    assert r.returncode == 0 and "incomplete" not in r.stderr, r.stderr
+    r = _bvi("view", bag, "--save", tmp_path / "v.rrd", "--strict")
+    assert r.returncode == 0 and "incomplete" not in r.stderr, r.stderr
 
 
 def _malformed_bag(path, kind):
@@ -441,6 +461,8 @@ def test_replay_of_a_bag_with_one_bad_message(tmp_path, replayed, kind):
     assert r.returncode in (0, 2) and topic in r.stderr, (r.returncode, r.stderr)
     if r.returncode == 0:
         assert json.loads((out / "replay.json").read_text()) == replayed["json"]
+        r = _bvi("replay", bag, "--out", tmp_path / "strict", "--strict")  # the skipped message fails --strict
+        assert r.returncode == 1 and topic in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
 # --- view ---
@@ -659,3 +681,21 @@ def test_view_refuses_an_existing_file_without_force(viewed, bag):
                                                       "writes elsewhere; nothing was written")
     assert (rrd.stat().st_size, rrd.stat().st_mtime_ns) == (size, mtime)
     assert _bvi("view", bag, "--save", rrd, "--force").returncode == 0
+
+
+def test_completeness_names_a_recorder_that_never_closed_the_bag(tmp_path, bag):
+    """A bag whose metadata says its recorder did not finish (killed after a flush) is reported even when
+    every counted message is readable: what arrived after the last flush is not in the file."""
+    import shutil
+
+    import yaml
+
+    from bvi_cli.recorder import completeness
+    assert completeness(bag) == []
+    copy = tmp_path / "bag"
+    shutil.copytree(bag, copy)
+    meta = yaml.safe_load((copy / "metadata.yaml").read_text())
+    meta["rosbag2_bagfile_information"]["custom_data"]["finished"] = "false"
+    (copy / "metadata.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
+    assert completeness(copy) == ["the recorder did not close the bag (killed?): messages after its last flush "
+                                  "are missing"]
