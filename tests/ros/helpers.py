@@ -60,11 +60,12 @@ def wait_for_bag_counts(bag_dir, minimum: dict, timeout_s):
     return ok, bag_counts(bag_dir)
 
 
-def wait_for_graph(env, endpoints: dict, timeout_s):
+def wait_for_graph(env, endpoints: dict, timeout_s, prefix=()):
     """Wait until a probe on env's domain sees, per topic, at least (publishers, subscribers) of
-    endpoints[topic]: the nodes' endpoints are discovered before the test lets data flow.
-    (reached, the probe's output)."""
-    r = subprocess.run([sys.executable, "-m", "tests.ros.helpers", "graph", json.dumps(endpoints), str(timeout_s)],
+    endpoints[topic]: the nodes' endpoints are discovered before the test lets data flow. `prefix`: run
+    the probe under it (e.g. `ip netns exec HOST`). (reached, the probe's output)."""
+    r = subprocess.run([*prefix, sys.executable, "-m", "tests.ros.helpers", "graph", json.dumps(endpoints),
+                        str(timeout_s)],
                        env=env, cwd=str(ROOT), capture_output=True, text=True, timeout=timeout_s + 60)
     return r.returncode == 0, r.stdout + r.stderr
 

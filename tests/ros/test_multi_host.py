@@ -1,4 +1,4 @@
-"""Identification farmed across two hosts: two Linux network namespaces joined by a veth pair (each its own
+"""Identification farmed across two hosts, and the acoustics node on another host: two Linux network namespaces joined by a veth pair (each its own
 network stack, as two machines on one subnet), SUBNET discovery over UDP with a multicast route. The
 controller side (farm client) and one worker run on host 1, a worker on host 2 that dies (SIGKILL) in its
 first case, as a worker machine lost mid-identification; the database still completes on host 1's worker
@@ -102,3 +102,40 @@ def test_the_hosts_do_not_see_each_other_on_localhost_discovery(tmp_path, ros_en
     finally:
         stop(remote)
     assert farmed.returncode != 0 and "worker" in (farmed.stdout + farmed.stderr).lower()
+
+
+def test_acoustics_node_on_the_second_host(tmp_path, ros_env, two_hosts):
+    """The rotor side (rotor node, surface stand-in, recorder) on host 1, the acoustics node on host 2: the
+    surface pressure crosses the veth and the acoustics outputs come back, equal to the core computed here
+    on the recorded surface (tests/ros/test_adapters.py's check, on this bag)."""
+    from tests.ros.helpers import wait_for_bag_counts, wait_for_graph
+    from tests.ros.test_adapters import COARSE, test_acoustics_outputs_equal_the_core
+    h1, h2 = two_hosts
+    env = _env(ros_env)
+    bag = tmp_path / "bag"
+    procs = [start(_on(h1, [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)]), env, tmp_path / "rec.log")]
+    try:
+        assert wait_for_line(tmp_path / "rec.log", "recorder: writing", 60), (tmp_path / "rec.log").read_text()
+        procs.append(start(_on(h1, [sys.executable, str(ROOT / "tests/ros/surface_stand_in.py")]), env,
+                           tmp_path / "stand.log"))
+        procs.append(start(_on(h2, [sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
+                                    "-p", "map_n_y:=4"]), env, tmp_path / "acoustics.log"))
+        assert wait_for_line(tmp_path / "acoustics.log", "waiting for /rotor/info", 90), \
+            (tmp_path / "acoustics.log").read_text()
+        # the host-2 acoustics node subscribes to host 1's surface pressure before the rotor starts
+        ok, seen = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/acoustics/bpf_harmonics": (1, 1)}, 90,
+                                  prefix=_on(h1, []))
+        assert ok, seen
+        rotor = start(_on(h1, [sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
+                               "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
+                               "-p", "wait_for_subscribers:=2"]), env, tmp_path / "rotor.log")
+        procs.append(rotor)
+        rotor.wait(timeout=300)
+        assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
+        ok, counts = wait_for_bag_counts(bag, {"/rotor/surface_pressure": 3, "/acoustics/bpf_harmonics": 3,
+                                               "/acoustics/mic_signals": 3, "/acoustics/noise_map": 1}, 120)
+        assert ok, f"recorded {counts}\n" + (tmp_path / "acoustics.log").read_text()[-3000:]
+    finally:
+        for p in reversed(procs):
+            stop(p)
+    test_acoustics_outputs_equal_the_core(bag)
