@@ -200,7 +200,7 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
         for k in range(args.workers):
             name = f"w{k + 1}"
             argv = node_command("bvi_atr_controller.worker_node", [PARAMS["workers"]],
-                                {**common, "worker_name": name, "config_overrides": ov_text, "plant": args.plant,
+                                {**common, **key, "worker_name": name, "config_overrides": ov_text, "plant": args.plant,
                                  **({"config_file": args.controller_config} if args.controller_config else {})})
             children[f"worker {name}"] = Child(f"worker {name}", argv + ["-r", f"__node:=bvi_worker_{name}"],
                                                env, on_line)

@@ -159,3 +159,54 @@ def test_reject_log_at_most_one_line_per_interval_with_a_count():
     line = log.note(6, "auth_tag does not match")
     assert line and "5 dropped since the last such line, 6 in all" in line
     assert log.total == 6
+
+
+# --- the identification service under the run key (ServiceAuth) ---
+def _request(**kw):
+    from types import SimpleNamespace
+    base = dict(case_key="rotor-abc@code-1", case_index=3, model="torsion_only", u_rad=[0.0, 0.0035, 0.0],
+                run_id="", nonce="", auth_tag=b"")
+    base.update(kw)
+    return SimpleNamespace(**base)
+
+
+def _response(**kw):
+    from types import SimpleNamespace
+    base = dict(success=True, message="ok", worker_name="w1", z_db=[101.5, 99.25], bvispl_db=104.0, oaspl_db=113.0,
+                compute_s=8.5, auth_tag=b"")
+    base.update(kw)
+    return SimpleNamespace(**base)
+
+
+def test_service_request_signed_checked_once_and_bound_to_its_fields():
+    from bvi_ros.command_auth import ServiceAuth, new_key
+    key = new_key()
+    client, worker = ServiceAuth(key), ServiceAuth(key)
+    req = client.sign_request(_request())
+    assert req.run_id == key.run_id and len(req.nonce) == 32 and len(req.auth_tag) == 32
+    assert worker.check_request(req) == ""
+    assert "replayed" in worker.check_request(req)  # the same nonce again
+    other = client.sign_request(_request())
+    assert other.nonce != req.nonce and worker.check_request(other) == ""
+    tampered = client.sign_request(_request())
+    tampered.u_rad = [0.0, 0.1, 0.0]
+    assert "valid tag" in worker.check_request(tampered)
+    foreign = ServiceAuth(new_key()).sign_request(_request())
+    assert "not this run's" in worker.check_request(foreign)
+    assert "not this run's" in worker.check_request(_request())  # unsigned
+
+
+def test_service_response_tag_covers_the_request_and_the_answer():
+    from bvi_ros.command_auth import ServiceAuth, new_key
+    key = new_key()
+    auth = ServiceAuth(key)
+    req = auth.sign_request(_request())
+    resp = auth.sign_response(req, _response())
+    assert auth.check_response(req, resp) == ""
+    for field, value in (("z_db", [101.5, 99.0]), ("bvispl_db", 104.5), ("success", False), ("message", "x")):
+        bad = _response(**{field: value}, auth_tag=resp.auth_tag)
+        assert "valid tag" in auth.check_response(req, bad), field
+    other_req = auth.sign_request(_request(case_index=4))  # an answer moved to another request
+    assert "valid tag" in auth.check_response(other_req, resp)
+    assert "valid tag" in auth.check_response(req, _response())  # unsigned
+    assert "valid tag" in ServiceAuth(new_key()).check_response(req, resp)  # another run's key

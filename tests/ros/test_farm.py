@@ -66,3 +66,46 @@ def test_vanished_worker_case_is_retried(tmp_path, ros_env, mode):
     assert "vanished during case" in farmed.stdout and "retrying it elsewhere" in farmed.stdout
     serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
     assert _same(tmp_path / "farmed", tmp_path / "serial")
+
+
+def test_farm_with_the_run_key_ignores_an_impostor_worker(tmp_path, ros_env):
+    """A stranger advertising a worker service and answering with a fabricated z (999 dB, a made-up tag)
+    gets cases but never feeds the database: its answers fail the run-key check, it is dropped and its
+    cases go to the run's own worker; the database equals the serial one."""
+    from bvi_ros.command_auth import write_key_file
+    key = write_key_file(tmp_path)
+    own = start([sys.executable, "-m", "bvi_atr_controller.worker_node", "--ros-args", "-r", "__node:=bvi_worker_w1",
+                 "-p", "worker_name:=w1", "-p", "plant:=synthetic", "-p", f"command_key_file:={key}"], ros_env,
+                tmp_path / "w1.log")
+    impostor = start([sys.executable, str(ROOT / "tests/ros/impostor_worker.py")], ros_env, tmp_path / "imp.log")
+    try:
+        assert wait_for_line(tmp_path / "w1.log", "requests authenticated", 60), (tmp_path / "w1.log").read_text()
+        assert wait_for_line(tmp_path / "imp.log", "serving", 60)
+        farmed = _farm(tmp_path, ros_env, tmp_path / "farmed", ["--min-workers", "2", "--command-key", str(key)])
+    finally:
+        stop(own)
+        stop(impostor)
+    assert farmed.returncode == 0, farmed.stdout + farmed.stderr
+    assert "asked case" in (tmp_path / "imp.log").read_text()  # it did get a case ...
+    assert "not this run's worker" in farmed.stdout  # ... and was dropped for it
+    serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
+    assert serial.returncode == 0, serial.stderr
+    assert _same(tmp_path / "farmed", tmp_path / "serial")
+    assert not np.any(np.load(tmp_path / "farmed.npz")["z_db"] == 999.0)
+
+
+def test_worker_with_the_run_key_refuses_unsigned_requests(tmp_path, ros_env):
+    """A client without the run's key cannot use the run's workers: refused before any work, named."""
+    from bvi_ros.command_auth import write_key_file
+    key = write_key_file(tmp_path)
+    own = start([sys.executable, "-m", "bvi_atr_controller.worker_node", "--ros-args", "-r", "__node:=bvi_worker_w1",
+                 "-p", "worker_name:=w1", "-p", "plant:=synthetic", "-p", f"command_key_file:={key}"], ros_env,
+                tmp_path / "w1.log")
+    try:
+        assert wait_for_line(tmp_path / "w1.log", "requests authenticated", 60)
+        farmed = _farm(tmp_path, ros_env, tmp_path / "farmed")
+    finally:
+        stop(own)
+    assert farmed.returncode != 0
+    assert "refused the request" in farmed.stdout + farmed.stderr, farmed.stdout + farmed.stderr
+    assert "refused case" in (tmp_path / "w1.log").read_text()

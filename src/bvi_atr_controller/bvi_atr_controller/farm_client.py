@@ -32,11 +32,13 @@ class Farm:
 
     def __init__(self, node, spin, plant_key: str, model: str, min_workers: int = 1,
                  wait_workers_s: float = 60.0, case_timeout_s: float = 1800.0, max_attempts: int = 3,
-                 stop=None, log=print):
+                 stop=None, log=print, auth=None):
+        """auth: a bvi_ros.command_auth.ServiceAuth of the run's key: requests are signed, and an answer
+        without a valid tag drops its worker (not this run's) and sends the case elsewhere; None: unsigned."""
         self.node, self.spin, self.plant_key, self.model = node, spin, plant_key, model
         self.min_workers, self.wait_workers_s = int(min_workers), float(wait_workers_s)
         self.case_timeout_s, self.max_attempts = float(case_timeout_s), int(max_attempts)
-        self.stop, self.log = stop, log
+        self.stop, self.log, self.auth = stop, log, auth
         self.srv = message_class(EVALUATE_SERVICE_TYPE)
         self.clients = {}  # service name -> client
         self.dead = set()
@@ -86,7 +88,7 @@ class Farm:
                 # whether a server is still matched
                 alive = {w for w, client in self.clients.items() if client.service_is_ready()}
                 for worker in list(busy):
-                    i, c, future, ts = busy[worker]
+                    i, c, future, ts, _ = busy[worker]
                     gone = worker not in alive
                     late = time.perf_counter() - ts > self.case_timeout_s
                     if (gone or late) and not future.done():
@@ -107,18 +109,27 @@ class Farm:
                     raise FarmError(f"case {i} ({c.label}) lost its worker {self.max_attempts} times")
                 request = self.srv.Request(case_key=self.plant_key, case_index=i, model=self.model,
                                            u_rad=np.asarray(c.u_rad, dtype=float))
-                busy[worker] = (i, c, client.call_async(request), time.perf_counter())
+                if self.auth is not None:
+                    self.auth.sign_request(request)
+                busy[worker] = (i, c, client.call_async(request), time.perf_counter(), request)
             if not busy and queue and not any(c.service_is_ready() for c in self.clients.values()):
                 self.log("farm: no worker ready; waiting for one")
                 self.min_workers = 1
                 self.wait_for_workers()
             self.spin(0.02)
             for worker in list(busy):
-                i, c, future, ts = busy[worker]
+                i, c, future, ts, request = busy[worker]
                 if not future.done():
                     continue
                 del busy[worker]
                 response = future.result()
+                why = self.auth.check_response(request, response) if self.auth and response is not None else ""
+                if why:  # an impostor (or a worker of another run): never let it into the database
+                    self.log(f"farm: worker {worker}: {why} (not this run's worker?); dropped, case {i} "
+                             f"({c.label}) retried elsewhere")
+                    self._drop(worker)
+                    queue.insert(0, (i, c))
+                    continue
                 if response is None or not response.success:
                     why = "no response" if response is None else response.message
                     raise FarmError(f"worker {worker} failed case {i} ({c.label}): {why}")
@@ -168,6 +179,8 @@ def main(argv=None) -> int:
     ap.add_argument("--case-timeout-s", type=float, default=1800.0,
                     help="a case not answered within this time is retried on another worker")
     ap.add_argument("--serial", action="store_true")
+    ap.add_argument("--command-key", metavar="FILE", help="the run's key file: sign the requests and accept only "
+                    "answers signed with it (bvi_ros.command_auth.ServiceAuth)")
     a = ap.parse_args(argv[1:])
     cfg = load_config(a.config)
     cases = cfg.design.cases()
@@ -185,8 +198,16 @@ def main(argv=None) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
+            auth = None
+            if a.command_key:
+                from bvi_ros.command_auth import CommandAuthError, ServiceAuth, load_key_file
+                try:
+                    auth = ServiceAuth(load_key_file(a.command_key))
+                except CommandAuthError as exc:
+                    print(f"farm_client: --command-key: {exc}", file=sys.stderr)
+                    return 2
             farm = Farm(node, lambda s: executor.spin_once(timeout_sec=s), key, cfg.model, a.min_workers,
-                        a.wait_workers_s, a.case_timeout_s, stop=stop_event())
+                        a.wait_workers_s, a.case_timeout_s, stop=stop_event(), auth=auth)
             db = farm.run(cases, line, meta={"design": cfg.design.to_dict()})
             print(f"farm: cases per worker {farm.results_by_worker}", flush=True)
         except (FarmError, DatabaseError) as exc:

@@ -152,8 +152,10 @@ class ControllerNode:
             except DatabaseError as exc:
                 self._log(f"cached database not usable ({exc}); farming the missing cases")
         if db is None:
+            from bvi_ros.command_auth import ServiceAuth
+            auth = ServiceAuth(self.signer.key) if self.signer is not None else None  # the workers share the key
             farm = Farm(self.node, spin, key, self.cfg.model, self.p["min_workers"], self.p["wait_workers_s"],
-                        self.p["case_timeout_s"], stop=stop, log=self._log)
+                        self.p["case_timeout_s"], stop=stop, log=self._log, auth=auth)
 
             def progress(p):
                 line = "identification " + p.line()

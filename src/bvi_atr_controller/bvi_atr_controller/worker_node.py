@@ -21,6 +21,9 @@ PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = the rotor package's default case", None),
     ("plant", "rotor", "what a case evaluates: the rotor + acoustics plant, or the controller's synthetic one",
      ("rotor", "synthetic")),
+    ("command_key_file", "", "this run's key file (bvi_ros.command_auth; the launcher passes its own): only "
+     "requests signed with it are served, and every answer is signed; empty = serve anyone, answers unsigned "
+     "(a controller with a key refuses them)", None),
 ]
 
 
@@ -49,15 +52,39 @@ class WorkerNode:
         except ValueError as exc:  # CaseError and friends are ValueErrors naming file/key/value
             raise ParameterError(f"parameter 'case_file': {exc}") from None
         self.model = cfg.model
+        self.auth = None
+        if self.p["command_key_file"]:
+            from bvi_ros.command_auth import CommandAuthError, ServiceAuth, load_key_file
+            try:
+                self.auth = ServiceAuth(load_key_file(self.p["command_key_file"]))
+            except CommandAuthError as exc:
+                raise ParameterError(f"parameter 'command_key_file': {exc}") from None
+        self.refused = 0  # requests not signed with the run's key
         self.service_name = f"{WORKER_SERVICE_PREFIX}/{name}"
         self.node.create_service(message_class(EVALUATE_SERVICE_TYPE), self.service_name, self._evaluate,
                                  callback_group=MutuallyExclusiveCallbackGroup())
         self.n_served = 0
-        print(f"worker {name}: serving {self.service_name} (plant key {self.key}, model {self.model})", flush=True)
+        print(f"worker {name}: serving {self.service_name} (plant key {self.key}, model {self.model}; requests "
+              + ("authenticated)" if self.auth else "NOT authenticated: no command_key_file)"), flush=True)
 
     def _evaluate(self, request, response):
+        """One case; with a key, an unsigned or foreign request is refused before any work, and the answer
+        is signed last (its tag covers the request and every answer field)."""
+        response = self._answer(request, response)
+        if self.auth is not None:
+            self.auth.sign_response(request, response)
+        return response
+
+    def _answer(self, request, response):
         t0 = time.perf_counter()
         response.worker_name = self.name
+        why = self.auth.check_request(request) if self.auth is not None else ""
+        if why:
+            self.refused += 1
+            response.success, response.message = False, f"worker {self.name} refused the request: {why}"
+            print(f"worker {self.name}: refused case {request.case_index} ({why}); {self.refused} refused in all",
+                  flush=True)
+            return response
         if request.case_key != self.key or request.model != self.model:
             response.success = False
             response.message = (f"worker {self.name} evaluates plant {self.key!r} model {self.model!r}; request "

@@ -41,7 +41,18 @@ SIGNED_FIELDS = (("header.stamp.sec", "int32"), ("header.stamp.nanosec", "uint32
                  ("torque_nm", "float64[]"), ("u_rad", "float64[]"), ("limited", "bool"), ("note", "string"),
                  ("run_id", "string"), ("sequence", "uint64"))
 TAG_FIELD = "auth_tag"
-_SCALAR_FORMATS = {"int32": "<i", "uint32": "<I", "uint64": "<Q", "bool": "<?"}
+_SCALAR_FORMATS = {"int32": "<i", "uint32": "<I", "uint64": "<Q", "bool": "<?", "float64": "<d"}
+# The identification service (bvi_msgs/srv/EvaluateControl) under the same run key: the controller signs each
+# request (with a fresh nonce), the worker signs its answer over the request's fields and its own, so a
+# process that merely advertises a worker service cannot feed the database, nor use the workers.
+REQUEST_DOMAIN = b"bvi/evaluate_control/request/hmac-sha256/v1\0"
+RESPONSE_DOMAIN = b"bvi/evaluate_control/response/hmac-sha256/v1\0"
+REQUEST_FIELDS = (("case_key", "string"), ("case_index", "uint32"), ("model", "string"), ("u_rad", "float64[]"),
+                  ("run_id", "string"), ("nonce", "string"))
+RESPONSE_FIELDS = tuple((f"request.{n}", k) for n, k in REQUEST_FIELDS) + (
+    ("response.success", "bool"), ("response.message", "string"), ("response.worker_name", "string"),
+    ("response.z_db", "float64[]"), ("response.bvispl_db", "float64"), ("response.oaspl_db", "float64"),
+    ("response.compute_s", "float64"))
 _HEX = re.compile(r"^[0-9a-f]+$")
 
 
@@ -140,13 +151,53 @@ def _pack(name: str, kind: str, value) -> bytes:
     raise CommandAuthError(f"unknown field type {kind!r}")
 
 
-def signed_bytes(msg) -> bytes:
-    """The deterministic serialisation of every signed field of msg (SIGNED_FIELDS order)."""
-    return DOMAIN + b"".join(_pack(name, kind, _get(msg, name)) for name, kind in SIGNED_FIELDS)
+def signed_bytes(msg, fields=SIGNED_FIELDS, domain=DOMAIN) -> bytes:
+    """The deterministic serialisation of every signed field of msg (`fields` order, AtrCommand's by default)."""
+    return domain + b"".join(_pack(name, kind, _get(msg, name)) for name, kind in fields)
 
 
-def compute_tag(key: bytes, msg) -> bytes:
-    return hmac.new(key, signed_bytes(msg), hashlib.sha256).digest()
+def compute_tag(key: bytes, msg, fields=SIGNED_FIELDS, domain=DOMAIN) -> bytes:
+    return hmac.new(key, signed_bytes(msg, fields, domain), hashlib.sha256).digest()
+
+
+class ServiceAuth:
+    """EvaluateControl under the run key: sign_request / check_request on the worker, sign_response /
+    check_response on the farm client. The check_* return '' (accepted) or a one-line reason. A request's
+    nonce is accepted once by a worker (a replayed request is refused)."""
+
+    def __init__(self, key: CommandKey, max_nonces: int = 100_000):
+        from types import SimpleNamespace
+        self.key, self._pair = key, SimpleNamespace
+        self._seen, self._max = set(), int(max_nonces)
+
+    def sign_request(self, request):
+        request.run_id, request.nonce = self.key.run_id, secrets.token_hex(16)
+        request.auth_tag = compute_tag(self.key.key, request, REQUEST_FIELDS, REQUEST_DOMAIN)
+        return request
+
+    def check_request(self, request) -> str:
+        if request.run_id != self.key.run_id:
+            return f"request of run {request.run_id or '(none)'!r}, not this run's"
+        tag = bytes(request.auth_tag or b"")
+        if not hmac.compare_digest(tag, compute_tag(self.key.key, request, REQUEST_FIELDS, REQUEST_DOMAIN)):
+            return "request without a valid tag of this run's key"
+        if request.nonce in self._seen:
+            return f"request nonce {request.nonce} already served (replayed)"
+        if len(self._seen) >= self._max:
+            self._seen.clear()
+        self._seen.add(request.nonce)
+        return ""
+
+    def sign_response(self, request, response):
+        response.auth_tag = compute_tag(self.key.key, self._pair(request=request, response=response),
+                                        RESPONSE_FIELDS, RESPONSE_DOMAIN)
+        return response
+
+    def check_response(self, request, response) -> str:
+        tag = bytes(response.auth_tag or b"")
+        want = compute_tag(self.key.key, self._pair(request=request, response=response), RESPONSE_FIELDS,
+                           RESPONSE_DOMAIN)
+        return "" if hmac.compare_digest(tag, want) else "answer without a valid tag of this run's key"
 
 
 class CommandSigner:
