@@ -254,6 +254,11 @@ def launch(args, case_file: Path, quick: bool) -> int:
     from rclpy.executors import SingleThreadedExecutor
 
     from bvi_ros.runtime import ros_init, stop_event
+    from bvi_ros.security import security_status
+    may_start, security_line = security_status()
+    if not may_start:  # before anything is written or started
+        print(f"bvi: {security_line}", file=sys.stderr)
+        return 2
     try:
         plan = _plan(args, case_file, quick)
     except UsageError as exc:
@@ -279,6 +284,7 @@ def launch(args, case_file: Path, quick: bool) -> int:
     print(f"command key {plan['command_key']} (run id {load_key_file(plan['command_key']).run_id})" +
           ("" if {"rotor", "controller"} <= set(plan["nodes"]) or not key_dir else
            "; a rotor or controller of another launch must get it with --command-key"), flush=True)
+    print(f"security: {security_line}", flush=True)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                            "FASTDDS_BUILTIN_TRANSPORTS")})
     verbose = args.verbose

@@ -124,8 +124,16 @@ def declare(node, spec) -> dict:
 
 def node_main(node_factory, name: str, argv=None, done=None) -> int:
     """Common main: init, build the node (ParameterError -> exit 2), spin until signal/done, clean up."""
+    import os
+
     import rclpy
     from rclpy._rclpy_pybind11 import RCLError
+    if os.environ.get("ROS_SECURITY_ENABLE", "").lower() == "true":  # say which security is in use, or refuse
+        from bvi_ros.security import security_status
+        may_start, line = security_status()
+        print(f"{name}: {line}", file=sys.stderr if not may_start else sys.stdout, flush=True)
+        if not may_start:
+            return 2
     try:
         args = ros_init(argv)
     except (RCLError, RuntimeError) as exc:
