@@ -210,3 +210,4 @@ def test_service_response_tag_covers_the_request_and_the_answer():
     assert "valid tag" in auth.check_response(other_req, resp)
     assert "valid tag" in auth.check_response(req, _response())  # unsigned
     assert "valid tag" in ServiceAuth(new_key()).check_response(req, resp)  # another run's key
+

@@ -44,3 +44,31 @@ def test_bad_envelope_key_named(tmp_path):
     with pytest.raises(CaseError, match="envelope.max_torque_nm"):
         load_case(bad)
     assert "envelope_max_torque_nm" in case_values(load_case(COARSE_CASE_PATH))
+
+
+def _solution(tip_deg, residual=1e-12, cn=0.1):
+    from types import SimpleNamespace
+    tip = np.deg2rad(np.asarray(tip_deg, dtype=float))
+    return SimpleNamespace(cn_m2=np.full((72, 5), cn), torsion_rad=np.zeros((72, 5)), thrust_n=3300.0,
+                           residual=residual, tip_torsion_rad=tip)
+
+
+def test_solution_checks_twist_residual_and_divergence():
+    from bvi_rotor_sim.envelope import solution_violation
+    case = load_case(COARSE_CASE_PATH).replace(envelope_max_twist_change_deg=2.0, envelope_max_solve_residual=1e-4)
+    base = _solution(np.full(72, -1.0))
+    assert solution_violation(case, base, _solution(np.full(72, 0.95))) == ""  # +1.95 deg
+    assert solution_violation(case, base, _solution(np.full(72, -3.05))) == (
+        "tip twist change 2.05 deg from the uncontrolled revolution > envelope.max_twist_change_deg 2 deg")
+    assert solution_violation(case, base, _solution(np.zeros(72), residual=2e-4)).startswith(
+        "the solve did not settle: periodicity residual 0.0002 > envelope.max_solve_residual 0.0001")
+    assert solution_violation(case, base, _solution(np.zeros(72), residual=float("nan"))).startswith(
+        "the solve did not settle")
+    assert solution_violation(case, base, _solution(np.zeros(72), cn=float("inf"))) == (
+        "the solve diverged: non-finite cn_m2")
+
+
+def test_envelope_defaults_and_ranges():
+    case = load_case(COARSE_CASE_PATH)
+    assert (case.envelope_max_twist_change_deg, case.envelope_max_solve_residual,
+            case.envelope_max_solve_wall_s) == (3.0, 1e-3, 1800.0)

@@ -85,6 +85,14 @@ _OPTIONAL = [
     # the next 800 N m (= twice the peak: no limit beyond the peak unless a case file sets one).
     ("envelope.max_torque_nm", "envelope_max_torque_nm", "float", 1e-3, 1e6, 400.0),
     ("envelope.max_torque_change_nm", "envelope_max_torque_change_nm", "float", 1e-3, 2e6, 800.0),
+    # Checked on the solution of each command (envelope.solution_violation): the tip twist change from the
+    # uncontrolled revolution (3 deg: a command at the controller's limits changes it by at most 2.0 deg
+    # peak-to-peak, BENCHMARKS.md), the periodicity residual of a solve that did not settle (1e-3; converged
+    # solutions reach 1e-10 and below) and the wall time of the solve (1800 s: a command at the limits takes
+    # 75-90 s on 2 cores, the 50 N m 24/rev stress case 305 s).
+    ("envelope.max_twist_change_deg", "envelope_max_twist_change_deg", "float", 1e-3, 90.0, 3.0),
+    ("envelope.max_solve_residual", "envelope_max_solve_residual", "float", 1e-12, 1.0, 1e-3),
+    ("envelope.max_solve_wall_s", "envelope_max_solve_wall_s", "float", 1.0, 1e6, 1800.0),
     # How the wake-induced velocity enters the sectional loads (AeroelasticBlade.set_inflow): 'indicial'
     # (circulatory only, Wagner-lagged, chordwise-averaged gust from the free wake) or 'quasi_steady' (the
     # paper's Greenberg with C = 1 and apparent mass on the induced velocity). Choice: 'indicial', because
@@ -188,6 +196,9 @@ class RotorCase:
     hhc_phase_deg: float = 0.0
     envelope_max_torque_nm: float = 400.0
     envelope_max_torque_change_nm: float = 800.0
+    envelope_max_twist_change_deg: float = 3.0
+    envelope_max_solve_residual: float = 1e-3
+    envelope_max_solve_wall_s: float = 1800.0
     gust_model: str = "indicial"
     bem_gust_min_age_deg: float = 45.0
     bem_gust_chordwise_points: int = 4

@@ -22,12 +22,12 @@ import time
 
 import numpy as np
 
-from bvi_rotor_sim.envelope import envelope_violation
+from bvi_rotor_sim.envelope import envelope_violation, solution_violation
 from bvi_rotor_sim.inflow import INFLOW_MODELS
 from bvi_rotor_sim.response import RotorResponse
 from bvi_rotor_sim.watchdog import CommandWatchdog
 from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
-from bvi_ros.runtime import ParameterError, declare, interruptible, node_main
+from bvi_ros.runtime import BudgetExceeded, ParameterError, declare, interruptible, node_main, wall_budget
 from bvi_ros.command_auth import CommandAuthError, CommandVerifier, RejectLog, load_key_file
 
 PARAMETERS = [
@@ -150,18 +150,41 @@ class RotorSimNode:
     def _log(self, text):
         self.node.get_logger().info(text)
 
-    def _solve(self, torque_nm):
+    def _solve(self, torque_nm, budget_s=None):
         """The rotor's response to torque_nm (None: the baseline), through the same RotorResponse as the
-        identification plant, so a command gives the z the database predicts."""
-        self._fresh = True  # the next published revolution carries the new surface pressure
-        self._published = 0  # revolutions of this solution published so far
+        identification plant, so a command gives the z the database predicts. budget_s: stop the solve
+        after this wall time (BudgetExceeded)."""
         t0 = time.perf_counter()
         with interruptible():
-            solution = self.response.baseline if torque_nm is None else self.response.solve(torque_nm)
+            if budget_s is None:
+                solution = self.response.baseline if torque_nm is None else self.response.solve(torque_nm)
+            else:
+                with wall_budget(budget_s):
+                    solution = self.response.solve(torque_nm)
+        self._fresh = True  # the next published revolution carries the new surface pressure
+        self._published = 0  # revolutions of this solution published so far
         wall = time.perf_counter() - t0
         self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
                   f"{solution.thrust_n:.1f} N, {wall:.2f} s")
         return solution, wall
+
+    def _solve_command(self, msg, previous):
+        """Solve the command just adopted; if the solve overruns its budget, diverges or twists the blade
+        beyond the envelope, refuse it: the previous command and solution stay in force."""
+        why = ""
+        try:
+            solution, wall = self._solve(self.torque_nm, budget_s=self.case.envelope_max_solve_wall_s)
+        except BudgetExceeded:
+            why = f"the solve ran past envelope.max_solve_wall_s {self.case.envelope_max_solve_wall_s:g} s"
+        else:
+            why = solution_violation(self.case, self.uncontrolled, solution)
+        if not why:
+            return solution, wall
+        self.rejected_commands += 1
+        self.solution, wall, self.torque_nm, self.step = previous
+        self.node.get_logger().error(f"/atr/torque_command step {msg.control_step} refused after solving "
+                                     f"({self.case.source}): {why}; the previous command stays in force")
+        return self.solution, wall
 
     def _apply(self, msg) -> bool:
         """Adopt a command; False (kept the previous one) if its shape is wrong."""
@@ -220,6 +243,7 @@ class RotorSimNode:
         self.solution, wall = self._solve(None)
         if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)
             self.solution, wall = self._solve(np.zeros((2, self.case.n_azimuth)))
+        self.uncontrolled = self.solution  # what the envelope measures the twist change from
         end = time.monotonic() + self.p["wait_for_subscribers_s"]
         while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \
                 and time.monotonic() < end:
@@ -228,11 +252,12 @@ class RotorSimNode:
             spin(0.0)
             if self.pending is not None and self.pending.control_step != self.step:
                 msg, self.pending = self.pending, None
+                previous = (self.solution, wall, self.torque_nm, self.step)
                 if self._apply(msg):
                     self.watchdog.command_applied()
                     self.actuation = "command"
                     self._log(f"revolution {self.revolution}: applying control step {self.step}")
-                    self.solution, wall = self._solve(self.torque_nm)
+                    self.solution, wall = self._solve_command(msg, previous)
             elif self.pending is not None:
                 self.pending = None
             act = self.watchdog.next(self.torque_nm, time.monotonic())
