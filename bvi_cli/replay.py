@@ -46,6 +46,23 @@ def final_step(run) -> int:
     return max(steps) if steps else 0
 
 
+def applied_command(run):
+    """The recorded command in force at the end: the last one of the final blade state's control step whose
+    torques are the torque_nm the rotor reports it applies. A command the rotor dropped (unsigned, forged,
+    replayed: the bag records every publisher) matches neither; where none matches (the rotor ramped its
+    torques down, or an older bag without torque_nm) the first one of that step, as the rotor applies a
+    control step once. None: no command."""
+    last = final_step(run)
+    bs = _pick(run["blade_state"], last)
+    same_step = [c for c in run["command"] if c["control_step"] == last]
+    applied = np.asarray(bs.get("torque_nm", [])).reshape(-1) if bs is not None else np.zeros(0)
+    for c in reversed(same_step):
+        torque = np.asarray(c["torque_nm"]).reshape(-1)
+        if applied.size and torque.shape == applied.shape and np.array_equal(torque, applied):
+            return c
+    return same_step[0] if same_step else None
+
+
 def station(bs: dict, r_m: float):
     """Cn*M^2 (N_psi,) interpolated at radius r_m."""
     radius = bs["radius_m"]

@@ -76,6 +76,7 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
     if stage.kind == "closed_loop" and stage.split:  # fresh per stage: a later stage cannot take a replay
         from bvi_ros.command_auth import write_key_file
         key_file = write_key_file()  # 0600, in a fresh 0700 temp folder
+    watcher.set_key(key_file)  # a split stage: a command not signed with its key is no step of the stage
     try:
         if stage.kind == "open_loop" or stage.split:
             rotor = Launch(stage.name, _run_args(cfg, stage, bag, controller_file, stage.model, rotor_nodes,

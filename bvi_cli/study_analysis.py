@@ -7,7 +7,7 @@ Table 2/3 layout of u, N_b/rev hub loads, the region behind the rotor, the contr
 import numpy as np
 from bvi_atr_controller.states import NO_MEASUREMENT, STEP_FIELDS, STEP_STATES, ControlState
 
-from .replay import _pick, analyse, final_step, load_run
+from .replay import _pick, analyse, applied_command, final_step, load_run
 
 U_NAMES = ("phiI_4C", "phiI_4S", "phiII_4C", "phiII_4S", "phiI_5C", "phiI_5S", "phiII_5C", "phiII_5S")
 HUB_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
@@ -78,7 +78,8 @@ def analyse_bag(bag) -> dict:
                          float(s.get(k, np.nan))) for k in STEP_FIELDS} for s in steps]
     out["cost_history"] = [float(s["cost"]) for s in run["status"]
                            if s["state"] not in NO_MEASUREMENT | {ControlState.FAULT}]
-    final_u = run["command"][-1]["u_rad"] if run["command"] else np.zeros(8)
+    final_cmd = applied_command(run)
+    final_u = final_cmd["u_rad"] if final_cmd is not None else np.zeros(8)
     out["u_final_rad"] = np.asarray(final_u).tolist()
     zs = [s["z_db"] for s in run["status"] if s["state"] not in NO_MEASUREMENT | {ControlState.FAULT}
           and np.all(np.isfinite(s["z_db"]))]
@@ -89,8 +90,8 @@ def analyse_bag(bag) -> dict:
     out["messages"] = [s["message"] for s in run["status"] if s["state"] in ends][-3:]
     out["identification_messages"] = [s["message"] for s in run["status"]
                                       if s["state"] == ControlState.IDENTIFYING][-2:]
-    if run["command"]:
-        torque = np.asarray(run["command"][-1]["torque_nm"])
+    if final_cmd is not None:
+        torque = np.asarray(final_cmd["torque_nm"])
         out["peak_torque_nm"] = float(np.max(np.abs(torque))) if torque.size else float("nan")
     radius_m = res["radius_m"]
     if "map_difference" in res:

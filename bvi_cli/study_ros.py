@@ -43,13 +43,25 @@ class Watcher:
         self.node = rclpy.create_node(f"bvi_study_watcher_{os.getpid()}")
         self.harmonics, self.maps, self.commands = [], [], []
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
+        self.verifier = None  # set_key: only commands signed with the stage's key count
         for topic, name, store in (("/acoustics/bpf_harmonics", "BpfHarmonics", self.harmonics),
-                                   ("/acoustics/noise_map", "NoiseMap", self.maps),
-                                   ("/atr/torque_command", "AtrCommand", self.commands)):
+                                   ("/acoustics/noise_map", "NoiseMap", self.maps)):
             self.node.create_subscription(T(name), topic, lambda m, s=store: s.append(m.control_step),
                                           topic_qos(topic))
+        self.node.create_subscription(T("AtrCommand"), "/atr/torque_command", self._on_command,
+                                      topic_qos("/atr/torque_command"))
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
+
+    def set_key(self, key_file):
+        """Count from now on only the commands signed with this key (None: every command). The verifier keeps
+        the last sequence, so a replayed or reordered command does not count either."""
+        from bvi_ros.command_auth import CommandVerifier, load_key_file
+        self.verifier = CommandVerifier(load_key_file(key_file)) if key_file else None
+
+    def _on_command(self, msg):
+        if self.verifier is None or self.verifier.check(msg).ok:
+            self.commands.append(msg.control_step)
 
     def spin(self, seconds: float):
         end = time.monotonic() + seconds

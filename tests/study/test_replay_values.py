@@ -699,3 +699,21 @@ def test_completeness_names_a_recorder_that_never_closed_the_bag(tmp_path, bag):
     (copy / "metadata.yaml").write_text(yaml.safe_dump(meta, sort_keys=False))
     assert completeness(copy) == ["the recorder did not close the bag (killed?): messages after its last flush "
                                   "are missing"]
+
+
+def test_applied_command_is_the_one_the_rotor_reports_not_a_forged_one():
+    """A bag records every publisher of /atr/torque_command: forged commands (the rotor dropped them) after the
+    real final one, one even with the same control step, must not become the run's final u."""
+    from bvi_cli.replay import applied_command
+    real = np.full((2, 4), 3.0)
+    bs = lambda step, torque: {"control_step": step, "torque_nm": torque}
+    cmd = lambda step, torque, u: {"control_step": step, "torque_nm": np.asarray(torque, float), "u_rad": np.full(8, u)}
+    run = {"blade_state": [bs(0, np.zeros((2, 4))), bs(2, real)],
+           "command": [cmd(1, np.ones((2, 4)), 0.1), cmd(2, real, 0.2), cmd(2, np.full((2, 4), 1e6), 9.0),
+                       cmd(1004, np.full((2, 4), 1e6), 9.0)]}
+    assert applied_command(run)["u_rad"][0] == 0.2
+    # the rotor ramped its torques down after the controller died: no command matches; the step's first counts
+    # (the rotor applies a control step once, later ones of the same step are not applied)
+    ramped = dict(run, blade_state=[bs(0, np.zeros((2, 4))), bs(2, np.zeros((2, 4)))])
+    assert applied_command(ramped)["u_rad"][0] == 0.2
+    assert applied_command(dict(run, command=[])) is None
