@@ -173,6 +173,10 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
         bag = Path(args.bag).resolve() if args.bag else default_bag_dir(case.name)
         if bag.exists():
             raise UsageError(f"--bag {args.bag or bag}: {bag} exists; choose a new path (nothing was written)")
+        parent = next((p for p in bag.parents if p.exists()), None)  # the deepest folder that exists
+        if parent is None or not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+            raise UsageError(f"--bag {args.bag or bag}: cannot create it under {parent} (not a writable folder); "
+                             "nothing was started")
     command_key = ""
     if args.command_key:
         from bvi_ros.command_auth import CommandAuthError, load_key_file

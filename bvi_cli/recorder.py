@@ -145,9 +145,12 @@ class BagWriter:
         self.dir = Path(bag_dir)
         if self.dir.exists() and any(self.dir.iterdir()):
             raise BagError(f"bag directory {self.dir} exists and is not empty")
-        self.dir.mkdir(parents=True, exist_ok=True)
         self.file_name = f"{self.dir.name}_0.mcap"
-        self._stream = _FullWrite(open(self.dir / self.file_name, "wb", buffering=0))
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            self._stream = _FullWrite(open(self.dir / self.file_name, "wb", buffering=0))
+        except OSError as exc:
+            raise BagError(f"bag directory {self.dir}: cannot write it ({exc.strerror or exc})") from None
         self._writer = Writer(self._stream, chunk_size=chunk_bytes, compression=CompressionType.NONE)
         self._writer.start(profile="ros2", library="bvi_cli.recorder")
         self.channels = {}  # topic -> (channel id, type, qos list)

@@ -274,7 +274,11 @@ def main(argv) -> int:
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         return 2
-    files = write_outputs(res, out)
+    try:
+        files = write_outputs(res, out)
+    except OSError as exc:
+        print(f"replay: --out {out}: cannot write it ({exc.strerror or exc})", file=sys.stderr)
+        return 2
     summary = numbers(res)
     print(f"replay of {a.bag}: final control step {summary['final_control_step']}")
     for key in ("uncontrolled_mic_bvispl_db", "controlled_mic_bvispl_db", "plane_bvispl_db_max_reduction",

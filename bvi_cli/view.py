@@ -287,6 +287,9 @@ def main(argv) -> int:
     if save is None and not os.environ.get("DISPLAY"):
         save = str(Path(a.bag) / "view.rrd")
         print(f"view: no display; saving {save}")
+    if save and not Path(save).parent.is_dir():
+        print(f"view: --save {save}: {Path(save).parent} is not a folder; nothing was written", file=sys.stderr)
+        return 2
     if save and Path(save).exists() and not a.force:
         print(f"view: {save} exists: --force overwrites it, --save FILE writes elsewhere; nothing was written",
               file=sys.stderr)
@@ -303,6 +306,9 @@ def main(argv) -> int:
         n = record_bag(a.bag, save, skipped)
     except BagError as exc:
         print(f"view: {exc}", file=sys.stderr)
+        return 2
+    except (OSError, RuntimeError) as exc:  # rerun cannot create or write the file
+        print(f"view: --save {save}: {' '.join(str(exc).split())[:200]}", file=sys.stderr)
         return 2
     if skipped:
         print(f"view: warning: {len(skipped)} malformed message(s) of {a.bag} left out", file=sys.stderr)

@@ -332,3 +332,23 @@ def test_help_of_a_command_without_options_does_not_run_it(command, absent):
     r = _bvi(command, "--help")
     assert r.returncode == 0, _show(r)
     assert r.stdout.startswith(f"usage: python3 bvi.py {command}") and absent not in r.stdout, _show(r)
+
+
+def test_unwritable_output_paths_are_one_line_errors(tmp_path):
+    """--bag, view --save and replay --out under a regular file (unwritable whoever runs it, root included):
+    exit 2, one line naming the path, no traceback, nothing started or written."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    r = subprocess.run([PYTHON, str(BVI), "demo", "--quick", "--bag", str(blocker / "bag")], cwd=str(ROOT),
+                       capture_output=True, text=True, env=_env(), timeout=120)
+    assert r.returncode == 2 and "--bag" in r.stderr and "not a writable folder" in r.stderr, _show(r)
+    assert "Traceback" not in r.stdout + r.stderr and "started" not in r.stdout, _show(r)
+    from tests.study.test_replay_values import write_bag
+    bag = tmp_path / "bag"
+    write_bag(bag)
+    r = subprocess.run([PYTHON, str(BVI), "view", str(bag), "--save", str(blocker / "v.rrd")], cwd=str(ROOT),
+                       capture_output=True, text=True, env=_env(), timeout=300)
+    assert r.returncode == 2 and "not a folder" in r.stderr and "Traceback" not in r.stderr, _show(r)
+    r = subprocess.run([PYTHON, str(BVI), "replay", str(bag), "--out", str(blocker / "out")], cwd=str(ROOT),
+                       capture_output=True, text=True, env=_env(), timeout=300)
+    assert r.returncode == 2 and "cannot write it" in r.stderr and "Traceback" not in r.stderr, _show(r)

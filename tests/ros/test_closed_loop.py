@@ -1,11 +1,13 @@
 """`bvi.py demo --quick` on the real cores (rotor simulator with the free-wake BEM, FW-H acoustics,
-identification farmed to two workers, multicyclic control), then the bag it wrote read back.
+identification farmed to two workers, multicyclic control), with a hostile process publishing forged,
+unsigned and replayed commands on the same domain throughout, then the bag it wrote read back.
 
 Slow (about 3 min on 2 cores from a fresh clone: the shared baseline solve, 19 coarse free-wake
 identification cases of ~10 s on two workers, a few control steps); BVI_SKIP_CLOSED_LOOP=1 skips it.
 """
 import json
 import os
+import signal
 import subprocess
 import sys
 
@@ -25,10 +27,17 @@ def demo(tmp_path_factory):
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     env.setdefault("ROS_DOMAIN_ID", "42")
     limit_s = int(os.environ.get("BVI_CLOSED_LOOP_TIMEOUT_S", "1800"))
-    r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "demo", "--quick", "--bag", str(bag), "--timeout-s",
-                        str(limit_s)], env=env, capture_output=True, text=True, timeout=limit_s + 300)
+    # a hostile process on the same domain for the whole run: forged, unsigned and replayed commands
+    hostile = subprocess.Popen([sys.executable, str(ROOT / "tests/ros/hostile_commander.py")], env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        r = subprocess.run([sys.executable, str(ROOT / "bvi.py"), "demo", "--quick", "--bag", str(bag), "--timeout-s",
+                            str(limit_s)], env=env, capture_output=True, text=True, timeout=limit_s + 300)
+    finally:
+        hostile.send_signal(signal.SIGINT)
+        hostile_out = hostile.communicate(timeout=30)[0]
     (tmp / "demo.log").write_text(r.stdout + r.stderr)
-    return {"rc": r.returncode, "out": r.stdout + r.stderr, "bag": bag}
+    return {"rc": r.returncode, "out": r.stdout + r.stderr, "bag": bag, "hostile": hostile_out}
 
 
 def test_quick_demo_runs_and_reduces_the_cost(demo):
@@ -50,6 +59,9 @@ def test_quick_demo_runs_and_reduces_the_cost(demo):
     assert s["steps"][-1]["best_cost"] < s["steps"][0]["cost"], s["steps"]
     assert s["final_cost"] <= s["steps"][-1]["best_cost"] * 1.01  # re-measured: the free wake's noise
     assert "control step 1" in demo["out"]
+    # the hostile commands were all dropped while the loop went on and finished as above
+    assert "hostile: sent" in demo["hostile"], demo["hostile"]
+    assert s["rejected_commands"] >= 3 and s["final_control_step"] < 1004, (s["rejected_commands"], demo["hostile"])
     assert "identification case" in demo["out"] or "database cached" in demo["out"]  # cache/identification/
 
 
