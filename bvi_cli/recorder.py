@@ -247,21 +247,25 @@ def bag_file(path) -> Path:
     return p
 
 
-def read_messages(path, topics=None):
-    """Yield (topic, type_name, log_time_ns, cdr bytes) in file order, up to the last complete record."""
+def read_messages(path, topics=None, schemas=None):
+    """Yield (topic, type_name, log_time_ns, cdr bytes) in file order, up to the last complete record.
+    `schemas` (a dict): filled with {topic: the schema text the bag recorded for it}."""
     from mcap.exceptions import McapError
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
     file = bag_file(path)
-    schemas, channels = {}, {}
+    known, channels = {}, {}
     with open(file, "rb") as f:
         reader = StreamReader(f, skip_magic=False, emit_chunks=False)
         try:
             for record in reader.records:
                 if isinstance(record, Schema):
-                    schemas[record.id] = record.name
+                    known[record.id] = (record.name, record.data)
                 elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, schemas.get(record.schema_id, ""))
+                    name, data = known.get(record.schema_id, ("", b""))
+                    channels[record.id] = (record.topic, name)
+                    if schemas is not None:
+                        schemas[record.topic] = bytes(data).decode("utf-8", "replace")
                 elif isinstance(record, Message):
                     topic, type_name = channels[record.channel_id]
                     if topics is None or topic in topics:
@@ -297,12 +301,21 @@ def read_arrays(path, topics=None, skipped=None):
     the wire contract's shapes. One that does not (a foreign or corrupted writer) is skipped and named on
     stderr, so the rest of the bag is still analysed; `skipped` (a list) collects (topic, time, reason)."""
     from bvi_ros.wire import arrays
-    for topic, type_name, t, data in read_messages(path, topics):
+    recorded, other_version = {}, set()
+    for topic, type_name, t, data in read_messages(path, topics, recorded):
         try:
             msg = decode(type_name, data)
             values = arrays(msg)
         except Exception as exc:  # rclpy's deserialiser and numpy's reshape raise several kinds
             reason = f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
+            if _other_definition(type_name, recorded.get(topic, "")):
+                reason = (f"the bag was recorded with another definition of {type_name} than this checkout's "
+                          "(fields added or removed since): analyse it with the commit that recorded it")
+                if topic in other_version:  # said once per topic
+                    if skipped is not None:
+                        skipped.append((topic, t, reason))
+                    continue
+                other_version.add(topic)
             print(f"bag {path}: skipped a malformed {topic} message at log time {t} ns ({reason})",
                   file=sys.stderr, flush=True)
             if skipped is not None:
@@ -338,8 +351,13 @@ def completeness(path) -> list:
 def report_completeness(path, prog: str, skipped=(), strict: bool = False) -> bool:
     """Print (stderr) how a bag is incomplete (completeness) and its undecodable messages (`skipped` of
     read_arrays); True when the caller may go on: always, except with `strict` and something to report."""
-    problems = completeness(path) + [f"{topic}: a malformed message at log time {t} ns skipped ({why})"
-                                     for topic, t, why in skipped]
+    groups = {}
+    for topic, t, why in skipped:  # one line per topic and reason: a whole topic of an older definition is one
+        groups.setdefault((topic, why), []).append(t)
+    problems = completeness(path) + [
+        (f"{topic}: a malformed message at log time {ts[0]} ns skipped ({why})" if len(ts) == 1 else
+         f"{topic}: {len(ts)} malformed messages skipped, the first at log time {ts[0]} ns ({why})")
+        for (topic, why), ts in groups.items()]
     for line in problems:
         print(f"{prog}: warning: bag {path} is incomplete: {line}", file=sys.stderr, flush=True)
     if problems and strict:
@@ -347,6 +365,14 @@ def report_completeness(path, prog: str, skipped=(), strict: bool = False) -> bo
               flush=True)
         return False
     return True
+
+
+def _other_definition(type_name: str, recorded_schema: str) -> bool:
+    """Whether the bag's schema of a type differs from this checkout's (so its messages cannot decode)."""
+    try:
+        return bool(recorded_schema) and recorded_schema.strip() != schema_text(type_name).strip()
+    except (OSError, BagError, ValueError):
+        return False
 
 
 def recover(path) -> dict:

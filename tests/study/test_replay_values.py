@@ -717,3 +717,34 @@ def test_applied_command_is_the_one_the_rotor_reports_not_a_forged_one():
     ramped = dict(run, blade_state=[bs(0, np.zeros((2, 4))), bs(2, np.zeros((2, 4)))])
     assert applied_command(ramped)["u_rad"][0] == 0.2
     assert applied_command(dict(run, command=[])) is None
+
+
+def test_a_bag_of_another_message_definition_is_named_once(tmp_path, bag):
+    """A bag whose recorded schema of a type differs from this checkout's (recorded before a field was added):
+    its messages cannot decode; replay says so once per topic, naming the type, instead of one line each."""
+    import shutil
+
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+    copy = tmp_path / "bag"
+    shutil.copytree(bag, copy)
+    src = copy / "bag_0.mcap"
+    with open(bag / "bag_0.mcap", "rb") as f, open(src, "wb") as out:  # rewrite with BladeState's schema changed
+        reader, writer = make_reader(f), Writer(out)
+        writer.start(profile="ros2", library="test")
+        summary, ids = reader.get_summary(), {}
+        for sid, schema in summary.schemas.items():
+            data = schema.data + (b"\\nfloat64 a_field_of_the_future\\n" if schema.name == "bvi_msgs/msg/BladeState" else b"")
+            ids[sid] = writer.register_schema(schema.name, schema.encoding, data)
+        chans = {cid: writer.register_channel(c.topic, c.message_encoding, ids[c.schema_id], c.metadata)
+                 for cid, c in summary.channels.items()}
+        for schema, channel, message in reader.iter_messages():
+            data = message.data + (b"\\0" * 8 if schema.name == "bvi_msgs/msg/BladeState" else b"")
+            if schema.name == "bvi_msgs/msg/BladeState":
+                data = message.data[:len(message.data) // 2]  # what an older layout looks like to this decoder
+            writer.add_message(chans[channel.id], message.log_time, data, message.publish_time)
+        writer.finish()
+    r = _bvi("replay", copy, "--out", tmp_path / "replay")
+    assert "Traceback" not in r.stderr, r.stderr[-800:]
+    lines = [l for l in r.stderr.splitlines() if "another definition of bvi_msgs/msg/BladeState" in l]
+    assert 1 <= len(lines) <= 2, r.stderr  # once from the reader, once in the incomplete-bag summary
