@@ -734,14 +734,14 @@ def test_a_bag_of_another_message_definition_is_named_once(tmp_path, bag):
         writer.start(profile="ros2", library="test")
         summary, ids = reader.get_summary(), {}
         for sid, schema in summary.schemas.items():
-            data = schema.data + (b"\\nfloat64 a_field_of_the_future\\n" if schema.name == "bvi_msgs/msg/BladeState" else b"")
+            data = schema.data + (b"\nfloat64 a_field_of_the_future\n" if schema.name == "bvi_msgs/msg/BladeState" else b"")
             ids[sid] = writer.register_schema(schema.name, schema.encoding, data)
         chans = {cid: writer.register_channel(c.topic, c.message_encoding, ids[c.schema_id], c.metadata)
                  for cid, c in summary.channels.items()}
         for schema, channel, message in reader.iter_messages():
-            data = message.data + (b"\\0" * 8 if schema.name == "bvi_msgs/msg/BladeState" else b"")
+            data = message.data  # BladeState cut short below: what another layout looks like to this decoder
             if schema.name == "bvi_msgs/msg/BladeState":
-                data = message.data[:len(message.data) // 2]  # what an older layout looks like to this decoder
+                data = message.data[:len(message.data) // 2]
             writer.add_message(chans[channel.id], message.log_time, data, message.publish_time)
         writer.finish()
     r = _bvi("replay", copy, "--out", tmp_path / "replay")
