@@ -479,7 +479,7 @@ def print_summary(s: dict):
     if "final_cost" in s:
         rows.append(("final J (settled final command)", f"{s['final_cost']:.5g}"))
     rows.append(("control steps / revolutions", f"{s['control_steps']} / {s['revolutions']}"))
-    rows.append(("commands dropped by the rotor (not signed with the run's key)", str(s.get("rejected_commands", 0))))
+    rows.append(("commands refused by the rotor (unsigned, forged, replayed or outside its envelope)", str(s.get("rejected_commands", 0))))
     for name, d in s.get("nodes_died", {}).items():
         rows.append((f"died: {name}", f"at {_fmt_s(d['at_s'])}, exit {d['exit']}"))
     if s.get("rotor_actuation", "command") != "command":
