@@ -161,3 +161,30 @@ if __name__ == "__main__":
     if sys.argv[1] == "listen":
         sys.exit(_listen(sys.argv[2]))
     sys.exit(f"unknown mode {sys.argv[1]!r}; expected graph or listen")
+
+
+class InProcessNode:
+    """An rclpy node in a context of its own, in the test process (the suite's other tests keep rclpy's
+    default context): spin_until(condition, timeout_s) and close()."""
+
+    def __init__(self, name: str):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, condition, timeout_s):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+            if condition():
+                return True
+        return bool(condition())
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+        self.context.try_shutdown()

@@ -8,13 +8,12 @@ an older signed command arriving after it (reordered) is dropped too.
 """
 import os
 import sys
-import time
 
 import numpy as np
 import pytest
 
 from tests.conftest import requires_ros
-from tests.ros.helpers import ROOT, start, stop
+from tests.ros.helpers import ROOT, InProcessNode, start, stop
 
 pytestmark = [requires_ros, pytest.mark.ros]
 COARSE = ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml"
@@ -27,16 +26,12 @@ def _env():
     return env
 
 
-class Hostile:
+class Hostile(InProcessNode):
     """An rclpy node of its own context in this process: publishes AtrCommand, watches BladeState/RotorInfo."""
 
     def __init__(self):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from bvi_ros.wire import message_class, topic_qos
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("test_hostile_commander", context=self.context)
+        super().__init__("test_hostile_commander")
         self.T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         self.pub = self.node.create_publisher(self.T("AtrCommand"), "/atr/torque_command",
                                               topic_qos("/atr/torque_command"))
@@ -44,16 +39,6 @@ class Hostile:
         self.node.create_subscription(self.T("BladeState"), "/rotor/blade_state", self.states.append,
                                       topic_qos("/rotor/blade_state"))
         self.node.create_subscription(self.T("RotorInfo"), "/rotor/info", self.info.append, topic_qos("/rotor/info"))
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, condition, timeout_s):
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-            if condition():
-                return True
-        return bool(condition())
 
     def command(self, step, torque_nm, n_psi):
         from bvi_ros.wire import fill, stamp
@@ -67,10 +52,6 @@ class Hostile:
         self.pub.publish(msg)
         self.spin_until(lambda: False, settle_s)
 
-    def close(self):
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 def test_rotor_applies_only_commands_signed_with_the_runs_key(tmp_path):

@@ -10,41 +10,22 @@ import numpy as np
 import pytest
 
 from tests.conftest import requires_ros
-from tests.ros.helpers import ROOT, start, stop
+from tests.ros.helpers import ROOT, InProcessNode, start, stop
 from tests.ros.test_command_auth import COARSE, _env
 
 pytestmark = [requires_ros, pytest.mark.ros]
 FAKE = str(ROOT / "tests/ros/fake_controller.py")
 
 
-class Observer:
+class Observer(InProcessNode):
     """Subscribes to /rotor/blade_state only (a command writer here would keep the liveliness alive)."""
 
     def __init__(self):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from bvi_ros.wire import message_class, topic_qos
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("test_watchdog_observer", context=self.context)
+        super().__init__("test_watchdog_observer")
         self.states = []
         self.node.create_subscription(message_class("bvi_msgs/msg/BladeState"), "/rotor/blade_state",
                                       self.states.append, topic_qos("/rotor/blade_state"))
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, condition, timeout_s):
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-            if condition():
-                return True
-        return bool(condition())
-
-    def close(self):
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 def _peak(state) -> float:
