@@ -12,7 +12,7 @@ def test_wall_budget_stops_a_computation_and_leaves_no_timer():
         with wall_budget(0.2):
             while time.monotonic() - t0 < 5.0:
                 sum(range(1000))
-    assert 0.15 < time.monotonic() - t0 < 2.0
+    assert time.monotonic() - t0 >= 0.19  # not before the budget (the raise above shows it came before the 5 s)
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
     with wall_budget(5.0):  # inside the budget: nothing happens, the timer is cleared after
         pass

@@ -23,7 +23,12 @@ def main(n: int, drain: bool) -> int:
         msg = message_class("bvi_msgs/msg/ControlStatus")()
         msg.control_step = k
         pub.publish(msg)
-    time.sleep(0.5)  # delivered to the recorder's reader, not yet taken: what a stop signal finds
+    from rclpy.duration import Duration
+    # reliable: every message acknowledged by the recorder's reader, i.e. in its history, not yet taken:
+    # what a stop signal finds
+    if not pub.wait_for_all_acked(Duration(seconds=60)):
+        print("not acknowledged within 60 s", flush=True)
+        return 1
     if drain:
         rec.drain()
     writer.close()
