@@ -283,6 +283,11 @@ def main(argv) -> int:
     if not a.bag:
         print("view: give a BAG (or --live)", file=sys.stderr)
         return 2
+    try:
+        bag_file(a.bag)  # first: a path that is no bag is said as such, whatever --save is
+    except BagError as exc:
+        print(f"view: {exc}", file=sys.stderr)
+        return 2
     save = a.save
     if save is None and not os.environ.get("DISPLAY"):
         save = str(Path(a.bag) / "view.rrd")
@@ -295,7 +300,6 @@ def main(argv) -> int:
               file=sys.stderr)
         return 2
     try:
-        bag_file(a.bag)
         skipped = []
         if a.strict:  # a first pass, so that nothing is written from a bag --strict refuses
             for _ in read_arrays(a.bag, skipped=skipped):

@@ -186,6 +186,14 @@ class RotorSimNode:
                                      f"({self.case.source}): {why}; the previous command stays in force")
         return self.solution, wall
 
+    def _flush(self, timeout_s: float = 10.0):
+        """Before exiting on max_revolutions: wait (bounded) until every reliable subscriber has acknowledged
+        what was published, so the last revolution is not lost with this process (a subscriber on another
+        host is a network round trip away)."""
+        from rclpy.duration import Duration
+        for pub in (self.pub_state, self.pub_surface, self.pub_info):
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+
     def _apply(self, msg) -> bool:
         """Adopt a command; False (kept the previous one) if its shape is wrong."""
         n_psi = self.case.n_azimuth
@@ -273,6 +281,7 @@ class RotorSimNode:
                 self._log(f"revolution {self.revolution}, control step {self.step}")
             self.revolution += 1
             if self.p["max_revolutions"] and self.revolution >= self.p["max_revolutions"]:
+                self._flush()
                 break
             self._published += 1
             idle = self._published >= self.p["idle_after_revolutions"]
