@@ -247,9 +247,10 @@ def bag_file(path) -> Path:
     return p
 
 
-def read_messages(path, topics=None, schemas=None):
+def read_messages(path, topics=None, schemas=None, counts=None):
     """Yield (topic, type_name, log_time_ns, cdr bytes) in file order, up to the last complete record.
-    `schemas` (a dict): filled with {topic: the schema text the bag recorded for it}."""
+    `schemas` (a dict): filled with {topic: the schema text the bag recorded for it}; `counts` (a dict):
+    with {topic: readable messages}, of every topic, yielded or not (the pass reads every record anyway)."""
     from mcap.exceptions import McapError
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
@@ -268,6 +269,8 @@ def read_messages(path, topics=None, schemas=None):
                         schemas[record.topic] = bytes(data).decode("utf-8", "replace")
                 elif isinstance(record, Message):
                     topic, type_name = channels[record.channel_id]
+                    if counts is not None:
+                        counts[topic] = counts.get(topic, 0) + 1
                     if topics is None or topic in topics:
                         yield topic, type_name, record.log_time, record.data
         except (McapError, EOFError, ValueError, Exception) as exc:  # truncated tail after a kill
@@ -296,26 +299,29 @@ def read_bag(path, topics=None):
         yield topic, t, decode(type_name, data)
 
 
-def read_arrays(path, topics=None, skipped=None):
+def read_arrays(path, topics=None, skipped=None, counts=None):
     """Yield (topic, log_time_ns, message object, arrays(message)) of every message that decodes and has
     the wire contract's shapes. One that does not (a foreign or corrupted writer) is skipped and named on
-    stderr, so the rest of the bag is still analysed; `skipped` (a list) collects (topic, time, reason)."""
+    stderr, so the rest of the bag is still analysed; `skipped` (a list) collects (topic, time, reason).
+    `counts`: as for read_messages. A topic recorded with another message definition is named once."""
     from bvi_ros.wire import arrays
-    recorded, other_version = {}, set()
-    for topic, type_name, t, data in read_messages(path, topics, recorded):
+    recorded, other_version = {}, {}  # other_version: topic -> its schema differs from this checkout's
+    for topic, type_name, t, data in read_messages(path, topics, recorded, counts):
         try:
             msg = decode(type_name, data)
             values = arrays(msg)
         except Exception as exc:  # rclpy's deserialiser and numpy's reshape raise several kinds
             reason = f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"
-            if _other_definition(type_name, recorded.get(topic, "")):
+            first = topic not in other_version
+            if first:  # compared once per topic (schema_text reads the interface files)
+                other_version[topic] = _other_definition(type_name, recorded.get(topic, ""))
+            if other_version[topic]:
                 reason = (f"the bag was recorded with another definition of {type_name} than this checkout's "
                           "(fields added or removed since): analyse it with the commit that recorded it")
-                if topic in other_version:  # said once per topic
+                if not first:  # said once per topic
                     if skipped is not None:
                         skipped.append((topic, t, reason))
                     continue
-                other_version.add(topic)
             print(f"bag {path}: skipped a malformed {topic} message at log time {t} ns ({reason})",
                   file=sys.stderr, flush=True)
             if skipped is not None:
@@ -324,11 +330,12 @@ def read_arrays(path, topics=None, skipped=None):
         yield topic, t, msg, values
 
 
-def completeness(path) -> list:
+def completeness(path, found=None) -> list:
     """How a bag falls short of its own metadata.yaml, one line each (empty = complete): topics with fewer
     readable messages than the metadata counts (a truncated or damaged file), and a recorder that never
     closed the bag (killed: what it received after its last flush is not in the file). A bare .mcap file
-    has no metadata to compare with."""
+    has no metadata to compare with. found: {topic: readable messages} from a pass already made
+    (read_messages' counts); None reads the bag for them."""
     file = bag_file(path)
     meta_path = file.parent / "metadata.yaml"
     if not meta_path.is_file():
@@ -336,9 +343,10 @@ def completeness(path) -> list:
     info = yaml.safe_load(meta_path.read_text())["rosbag2_bagfile_information"]
     expected = {t["topic_metadata"]["name"]: int(t.get("message_count", 0))
                 for t in info.get("topics_with_message_count", [])}
-    found = {}
-    for topic, _, _, _ in read_messages(file):
-        found[topic] = found.get(topic, 0) + 1
+    if found is None:
+        found = {}
+        for _ in read_messages(file, topics=set(), counts=found):
+            pass
     out = [f"{topic}: {found.get(topic, 0)} of the {n} messages its metadata counts are readable"
            for topic, n in sorted(expected.items()) if found.get(topic, 0) < n]
     custom = info.get("custom_data") or {}
@@ -348,13 +356,14 @@ def completeness(path) -> list:
     return out
 
 
-def report_completeness(path, prog: str, skipped=(), strict: bool = False) -> bool:
-    """Print (stderr) how a bag is incomplete (completeness) and its undecodable messages (`skipped` of
-    read_arrays); True when the caller may go on: always, except with `strict` and something to report."""
+def report_completeness(path, prog: str, skipped=(), strict: bool = False, found=None) -> bool:
+    """Print (stderr) how a bag is incomplete (completeness, with `found` counts of a pass already made) and
+    its undecodable messages (`skipped` of read_arrays); True when the caller may go on: always, except with
+    `strict` and something to report."""
     groups = {}
     for topic, t, why in skipped:  # one line per topic and reason: a whole topic of an older definition is one
         groups.setdefault((topic, why), []).append(t)
-    problems = completeness(path) + [
+    problems = completeness(path, found) + [
         (f"{topic}: a malformed message at log time {ts[0]} ns skipped ({why})" if len(ts) == 1 else
          f"{topic}: {len(ts)} malformed messages skipped, the first at log time {ts[0]} ns ({why})")
         for (topic, why), ts in groups.items()]

@@ -23,10 +23,10 @@ R_OVER_R = 0.87  # the paper's station for Cn*M^2 (Figs 3-5, 9)
 def load_run(bag) -> dict:
     """The messages a replay needs, as numpy dicts, in bag order."""
     run = {"info": None, "blade_state": [], "noise_map": [], "status": [], "harmonics": [], "command": [],
-           "skipped": []}
+           "skipped": [], "counts": {}}
     wanted = {"/rotor/info": "info", "/rotor/blade_state": "blade_state", "/acoustics/noise_map": "noise_map",
               "/atr/status": "status", "/acoustics/bpf_harmonics": "harmonics", "/atr/torque_command": "command"}
-    for topic, _, _, values in read_arrays(bag, set(wanted), run["skipped"]):
+    for topic, _, _, values in read_arrays(bag, set(wanted), run["skipped"], run["counts"]):
         key = wanted[topic]
         if key == "info":
             run["info"] = values
@@ -268,7 +268,7 @@ def main(argv) -> int:
                 return 2
             return republish(a.bag, a.rate)
         run = load_run(a.bag)
-        if not report_completeness(a.bag, "replay", run["skipped"], a.strict):
+        if not report_completeness(a.bag, "replay", run["skipped"], a.strict, run["counts"]):
             return 1
         res = analyse(run)
     except BagError as exc:

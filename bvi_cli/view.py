@@ -219,9 +219,9 @@ class RunLogger:
         rr.log("/control/log", rr.TextLog(f"step {d['control_step']} {d['state']}: {d['message']}"))
 
 
-def record_bag(bag, save_path=None, skipped=None) -> Path:
+def record_bag(bag, save_path=None, skipped=None, counts=None) -> Path:
     """Build the recording of a bag; saved to save_path (or spawned when a display exists). `skipped`
-    (a list) collects the malformed messages left out (read_arrays)."""
+    (a list) collects the malformed messages left out, `counts` the readable messages (read_arrays)."""
     import rerun as rr
     bag_file(bag)
     rr.init("bvi_rotor_noise", spawn=False)
@@ -231,7 +231,7 @@ def record_bag(bag, save_path=None, skipped=None) -> Path:
         rr.spawn(default_blueprint=blueprint())
     logger = RunLogger()
     n = 0
-    for topic, _, msg, values in read_arrays(bag, skipped=skipped):
+    for topic, _, msg, values in read_arrays(bag, skipped=skipped, counts=counts):
         logger.on_message(topic, msg, values)
         n += 1
     logger.finish()
@@ -300,22 +300,21 @@ def main(argv) -> int:
               file=sys.stderr)
         return 2
     try:
-        skipped = []
+        skipped, counts = [], {}
         if a.strict:  # a first pass, so that nothing is written from a bag --strict refuses
-            for _ in read_arrays(a.bag, skipped=skipped):
+            for _ in read_arrays(a.bag, skipped=skipped, counts=counts):
                 pass
-        if not report_completeness(a.bag, "view", skipped, a.strict):
-            return 1
-        skipped = []
-        n = record_bag(a.bag, save, skipped)
+            if not report_completeness(a.bag, "view", skipped, True, counts):
+                return 1
+        n = record_bag(a.bag, save, skipped, counts)
+        if not a.strict:  # warnings from the recording's own pass
+            report_completeness(a.bag, "view", skipped, False, counts)
     except BagError as exc:
         print(f"view: {exc}", file=sys.stderr)
         return 2
     except (OSError, RuntimeError) as exc:  # rerun cannot create or write the file
         print(f"view: --save {save}: {' '.join(str(exc).split())[:200]}", file=sys.stderr)
         return 2
-    if skipped:
-        print(f"view: warning: {len(skipped)} malformed message(s) of {a.bag} left out", file=sys.stderr)
     print(f"view: {n} messages -> {save or 'viewer'}")
     return 0
 

@@ -29,6 +29,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 KEY_BYTES = 32
 TAG_BYTES = 32  # HMAC-SHA256
@@ -166,8 +167,7 @@ class ServiceAuth:
     nonce is accepted once by a worker (a replayed request is refused)."""
 
     def __init__(self, key: CommandKey, max_nonces: int = 100_000):
-        from types import SimpleNamespace
-        self.key, self._pair = key, SimpleNamespace
+        self.key = key
         self._seen, self._max = set(), int(max_nonces)
 
     def sign_request(self, request):
@@ -189,13 +189,13 @@ class ServiceAuth:
         return ""
 
     def sign_response(self, request, response):
-        response.auth_tag = compute_tag(self.key.key, self._pair(request=request, response=response),
+        response.auth_tag = compute_tag(self.key.key, SimpleNamespace(request=request, response=response),
                                         RESPONSE_FIELDS, RESPONSE_DOMAIN)
         return response
 
     def check_response(self, request, response) -> str:
         tag = bytes(response.auth_tag or b"")
-        want = compute_tag(self.key.key, self._pair(request=request, response=response), RESPONSE_FIELDS,
+        want = compute_tag(self.key.key, SimpleNamespace(request=request, response=response), RESPONSE_FIELDS,
                            RESPONSE_DOMAIN)
         return "" if hmac.compare_digest(tag, want) else "answer without a valid tag of this run's key"
 
