@@ -60,8 +60,13 @@ def test_quick_demo_runs_and_reduces_the_cost(demo):
     assert s["final_cost"] <= s["steps"][-1]["best_cost"] * 1.01  # re-measured: the free wake's noise
     assert "control step 1" in demo["out"]
     # the hostile commands were all dropped while the loop went on and finished as above
-    assert "hostile: sent" in demo["hostile"], demo["hostile"]
-    assert s["rejected_commands"] >= 3 and s["final_control_step"] < 1004, (s["rejected_commands"], demo["hostile"])
+    import ast
+    import re
+    m = re.search(r"hostile: sent (\{.*\})", demo["hostile"])
+    assert m, demo["hostile"]
+    sent = sum(ast.literal_eval(m.group(1)).values())
+    # every refusal is one the hostile sent (none counted twice), and at least a few arrived
+    assert 3 <= s["rejected_commands"] <= sent and s["final_control_step"] < 1004, (s["rejected_commands"], sent)
     assert "identification case" in demo["out"] or "database cached" in demo["out"]  # cache/identification/
 
 

@@ -251,7 +251,8 @@ def test_nose_up_torque_twists_the_blade_nose_up(solutions, case):
     dtip = s1.tip_torsion_rad - s0.tip_torsion_rad
     assert np.all(dtip > 0)
     # Two 10 N m torques at 1.5 and 1.8 m on a cantilever of stiffness GJ from the clamp: static tip twist
-    # sum T (r_k - r_clamp) / GJ. Rotation stiffens torsion (propeller moment): quasi-static, the twist falls
+    # sum T (r_k - r_clamp) / GJ. Rotation stiffens torsion (the propeller moment, Omega^2 (I_flap - I_lag)
+    # per unit twist; Johnson, Rotorcraft Aeromechanics, 2013, Ch. 16): quasi-static, the twist falls
     # by (f_T non-rotating / f_T rotating)^2 of the first torsion mode (0.962 here; measured 0.977: the rest
     # is the aerodynamic pitch stiffness and the 1/rev dynamics). Within 5 % of that, and below static.
     from bvi_rotor_sim.structure import natural_modes
