@@ -163,7 +163,7 @@ def _physics_step_s(repeats):
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml")
     base, inflow = solved_baseline(case, "torsion_only", "free_wake", lambda: FreeWakeInflow.from_case(case),
                                    solve_rotor, cache_dir=ROOT / "cache" / "baselines", log=lambda _: None)
-    torque = np.zeros((2, case.n_azimuth))
+    torque = np.zeros((2, case.discretisation.n_azimuth))
     torque[0] = 50.0 * np.sin(24 * base.azimuth_rad)
     mics = observers.load_microphones().position_m
     rotor, acoustic = [], []
@@ -171,8 +171,8 @@ def _physics_step_s(repeats):
         t0 = time.perf_counter()
         sol = solve_rotor(case, model="torsion_only", torque_nm=torque, initial=base, inflow=copy.deepcopy(inflow))
         t1 = time.perf_counter()
-        src = AcousticSource.from_surface(sol.surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
-                                          case.speed_of_sound_m_s, case.density_kg_m3)
+        src = AcousticSource.from_surface(sol.surface, case.rotor.n_blades, case.rotor.omega_rad_s, case.freestream_velocity_m_s,
+                                          case.air.speed_of_sound_m_s, case.air.density_kg_m3)
         f1a.compute_pressure(src, mics)
         acoustic.append(time.perf_counter() - t1)
         rotor.append(t1 - t0)

@@ -48,7 +48,7 @@ def run(quick: bool = False):
     for model, target in (("full", 10.0), ("torsion_only", 2.0)):
         sol = _solve(case, model)
         wall, cpu = _median_s(lambda: _solve(case, model), repeats)
-        note = (f"{case.name}, N_psi {case.n_azimuth}, trimmed, uniform inflow, cold start; "
+        note = (f"{case.name}, N_psi {case.discretisation.n_azimuth}, trimmed, uniform inflow, cold start; "
                 f"target < {target} s (default case); converged {sol.converged}, residual {sol.residual:.1e}")
         rows.append(dict(name=f"solve_rotor {model}", value=wall, unit="s", note=note))
         rows.append(dict(name=f"solve_rotor {model} CPU time", value=cpu, unit="s",

@@ -75,7 +75,7 @@ def main(argv=None) -> int:
     fw2 = copy.deepcopy(fw)
     n0 = len(fw2.history)
     sol, t_re, st_re = profiled(lambda: solve_rotor(case, model=a.model, torque_nm=torque, inflow=fw2, initial=base))
-    print(f"case {case.name} ({a.case}), model {a.model}, gust model {case.gust_model}, core {case.bem_core_model}")
+    print(f"case {case.name} ({a.case}), model {a.model}, gust model {case.aero.gust_model}, core {case.bem.core_model}")
     print(f"\nbaseline: {t_base:.1f} s, {len(base.inflow_history)} coupling passes, {len(fw.history)} wake iterations, "
           f"{fw.n_factorisations} factorisations, converged {base.converged}\n")
     print("\n".join(phase_table(st_base, t_base)))

@@ -69,7 +69,7 @@ def main(argv=None) -> int:
         sol = solve_rotor(case, model="torsion_only", inflow=inflow)
         wall = time.perf_counter() - t0
         path.write_bytes(pickle.dumps(sol))
-    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
+    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.rotor.radius_m)))
     out = {"tag": a.tag, "overrides": a.set, "wall_s": wall, "converged": bool(sol.converged),
            "thrust_n": float(sol.thrust_n), "r_m": float(sol.radius_m[k]), "inflow_history": sol.inflow_history,
            "bvi_content": bvi_content(sol.azimuth_rad, sol.cn_m2[:, k])}

@@ -41,8 +41,8 @@ def plane_map(case, surface):
     from bvi_acoustics.evaluate import plane_levels
     from bvi_acoustics.observers import load_plane
     from bvi_acoustics.source import AcousticSource
-    src = AcousticSource.from_surface(surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
-                                      case.speed_of_sound_m_s, case.density_kg_m3)
+    src = AcousticSource.from_surface(surface, case.rotor.n_blades, case.rotor.omega_rad_s, case.freestream_velocity_m_s,
+                                      case.air.speed_of_sound_m_s, case.air.density_kg_m3)
     nmap, _ = plane_levels(src, load_plane(freestream_velocity_m_s=case.freestream_velocity_m_s))
     return nmap
 
@@ -69,10 +69,9 @@ def main(argv=None) -> int:
     case = load_case(a.case)
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
-    cases = {"baseline": case.replace(hhc_amplitude_deg=0.0)}
+    cases = {"baseline": case.replace(hhc={"amplitude_deg": 0.0})}
     for phase in a.phase_deg:
-        cases[f"hhc_{a.amplitude_deg:g}deg_{phase:g}"] = case.replace(hhc_harmonic=3, hhc_amplitude_deg=a.amplitude_deg,
-                                                                       hhc_phase_deg=phase)
+        cases[f"hhc_{a.amplitude_deg:g}deg_{phase:g}"] = case.replace(hhc={"harmonic": 3, "amplitude_deg": a.amplitude_deg, "phase_deg": phase})
     results = {}
     for tag, c in cases.items():
         data = solve(c, work, f"{case.name}_{tag}")

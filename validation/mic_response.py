@@ -67,12 +67,12 @@ def main(argv=None):
                        np.vstack([cfg.position_m] + ([np.array(extra)] if extra else [])))
     res = {}
     for j, surface in surfaces.items():
-        src = AcousticSource.from_surface(surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
-                                          case.speed_of_sound_m_s, case.density_kg_m3)
+        src = AcousticSource.from_surface(surface, case.rotor.n_blades, case.rotor.omega_rad_s, case.freestream_velocity_m_s,
+                                          case.air.speed_of_sound_m_s, case.air.density_kg_m3)
         res[j] = evaluate(src, microphones=mics, plane="paper")
     base = res[-1]
     x, _ = np.meshgrid(base.map.x_m, base.map.y_m)
-    behind = (x > case.radius_m).ravel()
+    behind = (x > case.rotor.radius_m).ravel()
     g_plane = np.stack([(res[j].map.bvispl_db - base.map.bvispl_db).ravel() / amp for j in range(8)], 1)
     print(f"per input j: d(BVISPL behind the rotor, mean)/du_j, dB/deg: {np.round(np.radians(g_plane[behind].mean(0)), 2)}")
     z_cols = [list(base.harmonics).index(k) for k in range(6, 18)]  # z = BPF 6..17 (controller.yaml outputs)

@@ -26,14 +26,14 @@ def default_descent():
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml").replace(**GUST_AIRLOADS)
     sol, _ = solved_baseline(case, "torsion_only", "free_wake", lambda: FreeWakeInflow.from_case(case), solve_rotor,
                              cache_dir=ROOT / "cache" / "baselines")
-    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
+    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.rotor.radius_m)))
     return case, sol, sol.cn_m2[:, k], high_pass_per_rev(sol.cn_m2[:, k], 7)
 
 
 def test_converged_and_trimmed(default_descent):
     case, sol, _, _ = default_descent
     assert sol.converged, sol.message
-    assert abs(sol.thrust_n - case.thrust_target_n) < case.trim_thrust_tolerance_n
+    assert abs(sol.thrust_n - case.trim.thrust_n) < case.trim.thrust_tolerance_n
 
 
 def test_bvi_events_on_both_sides(default_descent):

@@ -49,7 +49,7 @@ def test_wake_contracts_and_descends_as_landgrebe(hover_default):
     """Tolerances as the coarse test: 0.03 R on the radius, 0.05 R on the descent at 90, 180, 360 deg."""
     from bvi_rotor_sim.bem.hover import tip_path_against_landgrebe
     fw, _, case, (_, thrust_n) = hover_default
-    (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, thrust_n, case.twist_deg)
+    (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, thrust_n, case.rotor.twist_deg)
     print("r/R", np.round(r, 3), "Landgrebe", np.round(r_ref, 3))
     print("z/R", np.round(z, 3), "Landgrebe", np.round(z_ref, 3))
     assert np.all(np.abs(r - r_ref) < 0.03)

@@ -24,7 +24,7 @@ def coupled():
     from bvi_rotor_sim.solver import solve_rotor
 
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml").replace(**GUST_AIRLOADS)
-    assert case.bem_coupling_tolerance == 2e-2  # the case's free-wake coupling tolerance, used by solve_rotor
+    assert case.bem.coupling_tolerance == 2e-2  # the case's free-wake coupling tolerance, used by solve_rotor
     # the BVI airload model (gust, sub-steps, Vatistas core) on the coarse preset's panels and 1 spiral
     st = settings_from_case(case, n_chordwise_per_side=6, n_spanwise=8, n_spirals=1, wake_velocity_stride=1,
                             wake_velocity_stride_old=1, max_iterations=8)
@@ -37,7 +37,7 @@ def coupled():
 @pytest.mark.slow
 def test_bvi_events_both_sides(coupled):
     case, sol, *_ = coupled
-    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
+    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.rotor.radius_m)))
     hf = _hf(sol.cn_m2[:, k])
     n = hf.size
     # Two-sided: HART II measured 0.02 (advancing) and 0.03 (retreating) peak to peak at 0.87 R; the point-
@@ -46,7 +46,7 @@ def test_bvi_events_both_sides(coupled):
     # advancing side: the upper bound catches that.
     assert 0.01 <= np.ptp(hf[: n // 2]) <= 0.08  # advancing side, psi 0-180 deg
     assert 0.01 <= np.ptp(hf[n // 2:]) <= 0.08  # retreating side
-    assert abs(sol.thrust_n - case.thrust_target_n) < 5.0
+    assert abs(sol.thrust_n - case.trim.thrust_n) < 5.0
 
 
 @pytest.mark.slow
@@ -54,7 +54,7 @@ def test_mean_cn_m2_order_009(coupled):
     """Issue: mean Cn M^2 at 0.87 R 'of the order of 0.09'; taken as within 30 %.
     Measured (coarse): 0.090 (Greenberg with the BEM inflow); BEM pressure at 0.905 R: 0.064."""
     case, sol, *_ = coupled
-    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
+    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.rotor.radius_m)))
     assert sol.cn_m2[:, k].mean() == pytest.approx(0.09, rel=0.3)
 
 
@@ -76,7 +76,7 @@ def test_section_gust_converges_in_substeps(coupled):
     Measured 2026-12-17: 8 vs 16 0.26 %, 16 vs 32 0.09 %, 1 vs 16 24 %."""
     from bvi_rotor_sim.bvi_content import spectrum_change
     case, sol, _, _, fw = coupled
-    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.radius_m)))
+    k = int(np.argmin(np.abs(sol.radius_m - 0.87 * case.rotor.radius_m)))
     base = fw.settings
     cn = {}
     try:

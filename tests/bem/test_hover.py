@@ -39,7 +39,7 @@ def test_wake_contracts_and_descends_as_landgrebe(hover):
     against 0.012 R, 0.091 R, 0.248 R). Tolerances: 0.03 R on the radius, 0.05 R on the descent."""
     from bvi_rotor_sim.bem.hover import tip_path_against_landgrebe
     fw, _, case, (_, thrust_n) = hover
-    (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, thrust_n, case.twist_deg)
+    (r, z), (r_ref, z_ref) = tip_path_against_landgrebe(fw, thrust_n, case.rotor.twist_deg)
     assert np.all(np.abs(r - r_ref) < 0.03), (r, r_ref)
     assert np.all(np.abs(z - z_ref) < 0.05) and np.all(np.diff(z) < 0), (z, z_ref)
 

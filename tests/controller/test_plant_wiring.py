@@ -65,9 +65,9 @@ def test_acoustic_outputs_pick_bpf_6_to_17_at_the_mic():
 
     from bvi_atr_controller.plant import acoustic_outputs
     src = synthetic_source(n_azimuth=144, n_chordwise=8, n_spanwise=6)  # source bandwidth 144 / 8 = 18 harmonics
-    case = SimpleNamespace(n_blades=src.n_blades, omega_rad_s=src.omega_rad_s,
+    case = SimpleNamespace(rotor=SimpleNamespace(n_blades=src.n_blades, omega_rad_s=src.omega_rad_s),
                            freestream_velocity_m_s=src.freestream_velocity_m_s,
-                           speed_of_sound_m_s=src.speed_of_sound_m_s, density_kg_m3=src.density_kg_m3)
+                           air=SimpleNamespace(speed_of_sound_m_s=src.speed_of_sound_m_s, density_kg_m3=src.density_kg_m3))
     mic = np.array([0.8, -0.5, -1.2])
     z, bvispl, oaspl = acoustic_outputs(case, SimpleNamespace(surface=src), mic)
     h, spl = bpf_harmonics(compute_pressure(src, mic[None, :]), src.n_blades)
@@ -86,9 +86,9 @@ def test_acoustic_outputs_warn_about_harmonics_above_the_source_bandwidth(monkey
 
     from bvi_atr_controller.plant import acoustic_outputs
     src = synthetic_source(n_azimuth=72, n_chordwise=8, n_spanwise=6)
-    case = SimpleNamespace(n_blades=src.n_blades, omega_rad_s=src.omega_rad_s,
+    case = SimpleNamespace(rotor=SimpleNamespace(n_blades=src.n_blades, omega_rad_s=src.omega_rad_s),
                            freestream_velocity_m_s=src.freestream_velocity_m_s,
-                           speed_of_sound_m_s=src.speed_of_sound_m_s, density_kg_m3=src.density_kg_m3)
+                           air=SimpleNamespace(speed_of_sound_m_s=src.speed_of_sound_m_s, density_kg_m3=src.density_kg_m3))
     mic = np.array([0.8, -0.5, -1.2])
     with pytest.warns(RuntimeWarning, match=r"harmonics \[10, 11, 12, 13, 14, 15, 16, 17\] lie above"):
         z, _, _ = acoustic_outputs(case, SimpleNamespace(surface=src), mic)

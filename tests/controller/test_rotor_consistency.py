@@ -16,7 +16,7 @@ U = np.deg2rad([-0.229, 0.001, 0.024, 0.035, 0.144, -0.048, 0.042, -0.002])  # p
 
 @pytest.fixture(scope="module", params=[2, 3], ids=["2-torsion-modes", "3-torsion-modes"])
 def coarse(request):
-    case = load_case(COARSE_CASE).replace(n_torsion_modes=request.param)
+    case = load_case(COARSE_CASE).replace(structure={"n_torsion_modes": request.param})
     base = solver.solve_rotor(case, model="torsion_only")
     assert base.converged
     return case, base, torsion_operator(case, base)
@@ -27,7 +27,7 @@ def test_inverse_torques_reproduce_commanded_torsion(coarse, trim):
     case, base, op = coarse
     inv = TorsionInverse(op, WindowSpec())
     torque = inv.torque_nm(U)
-    run_case = case if trim else case.replace(trim_enabled=False)
+    run_case = case if trim else case.replace(trim={"enabled": False})
     sol = solver.solve_rotor(run_case, model="torsion_only", torque_nm=torque, initial=base)
     assert sol.converged
     dq = sol.torsion_modal - base.torsion_modal

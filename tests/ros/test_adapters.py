@@ -82,9 +82,9 @@ def test_blade_state_equals_solve_rotor(bag):
         np.testing.assert_allclose(m[name], np.asarray(getattr(sol, name)), rtol=1e-9, atol=1e-12, err_msg=name)
     assert m["thrust_n"] == pytest.approx(sol.thrust_n, rel=1e-9)
     info = _messages(bag, "/rotor/info")[0]
-    assert info["n_blades"] == case.n_blades and info["omega_rad_s"] == case.omega_rad_s
+    assert info["n_blades"] == case.rotor.n_blades and info["omega_rad_s"] == case.rotor.omega_rad_s
     np.testing.assert_allclose(info["freestream_velocity_m_s"], case.freestream_velocity_m_s)
-    period = 2 * np.pi / case.omega_rad_s
+    period = 2 * np.pi / case.rotor.omega_rad_s
     assert [m["stamp_s"] for m in msgs] == pytest.approx([0.0, period, 2 * period], abs=1e-8)
 
 
@@ -150,7 +150,7 @@ def test_rotor_node_idles_after_publishing_a_solution_enough_times(tmp_path):
     msgs = [line.split() for line in log.read_text().splitlines() if line.startswith("/rotor/blade_state ")]
     assert [int(m[1]) for m in msgs] == [0, 1, 2, 3], msgs
     assert {int(m[2]) for m in msgs} == {0}  # one solution throughout: no command
-    period = 2 * np.pi / load_case(COARSE).omega_rad_s
+    period = 2 * np.pi / load_case(COARSE).rotor.omega_rad_s
     assert [float(m[3]) for m in msgs] == pytest.approx([0.0, period, 2 * period, 3 * period], abs=1e-8)
     written_s = np.array([int(m[4]) for m in msgs]) * 1e-9
     # the node sleeps idle_s (monotonic clock) between writes; 10 ms covers the system clock's slew

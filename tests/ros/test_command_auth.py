@@ -57,7 +57,7 @@ class Hostile(InProcessNode):
 def test_rotor_applies_only_commands_signed_with_the_runs_key(tmp_path):
     from bvi_rotor_sim.case import load_case
     from bvi_ros.command_auth import CommandKey, CommandSigner, load_key_file, new_key, write_key_file
-    n_psi = load_case(COARSE).n_azimuth
+    n_psi = load_case(COARSE).discretisation.n_azimuth
     key_file = write_key_file(tmp_path)
     key = load_key_file(key_file)
     log = tmp_path / "rotor.log"

@@ -35,7 +35,7 @@ def _peak(state) -> float:
 def test_killed_controller_ramps_to_zero_and_a_finished_one_holds(tmp_path):
     from bvi_rotor_sim.case import load_case
     from bvi_ros.command_auth import write_key_file
-    n_psi = load_case(COARSE).n_azimuth
+    n_psi = load_case(COARSE).discretisation.n_azimuth
     key_file = write_key_file(tmp_path)
     log = tmp_path / "rotor.log"
     rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
@@ -101,7 +101,7 @@ def test_command_refused_after_solving_keeps_the_previous_solution(tmp_path):
     import yaml
     from bvi_rotor_sim.case import load_case
     from bvi_ros.command_auth import write_key_file
-    n_psi = load_case(COARSE).n_azimuth
+    n_psi = load_case(COARSE).discretisation.n_azimuth
     data = yaml.safe_load(COARSE.read_text())
     data.setdefault("envelope", {})["max_twist_change_deg"] = 0.001
     case_file = tmp_path / "tight.yaml"

@@ -44,7 +44,7 @@ def test_second_call_loads_the_same_solution(tmp_path):
 
 def test_key_covers_case_model_and_inflow(tmp_path):
     case = load_case(CASE)
-    other = type(case)(**{**case.__dict__, "thrust_target_n": case.thrust_target_n + 1.0})
+    other = case.replace(trim={"thrust_n": case.trim.thrust_n + 1.0})
     keys = {baseline_key(case, "torsion_only", "uniform"), baseline_key(other, "torsion_only", "uniform"),
             baseline_key(case, "full", "uniform"), baseline_key(case, "torsion_only", "free_wake")}
     assert len(keys) == 4

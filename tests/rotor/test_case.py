@@ -16,13 +16,13 @@ def _write(tmp_path, mutate):
 
 def test_default_case_matches_design_table():
     c = load_case()
-    assert (c.radius_m, c.n_blades, c.chord_m, c.twist_deg) == (2.0, 4, 0.121, -8.0)
-    assert c.omega_rad_s == 109.12 and c.precone_deg == 2.5 and c.root_cutout_m == pytest.approx(0.22 * 2.0)
-    assert c.advance_ratio == 0.15 and c.shaft_tilt_deg == 5.4 and c.descent_angle_deg == 6.0
-    assert (c.density_kg_m3, c.speed_of_sound_m_s, c.thrust_target_n) == (1.2055, 341.7, 3300.0)
-    assert (c.bem_n_chordwise, c.bem_n_spanwise, c.n_azimuth, c.bem_n_wake_spirals) == (15, 18, 180, 2)
-    assert c.actuator_radius_m == pytest.approx((0.75 * 2.0, 0.90 * 2.0))
-    assert c.inflow_tolerance == 1e-4 and c.bem_coupling_tolerance == 2e-2  # free wake: its own tolerance
+    assert (c.rotor.radius_m, c.rotor.n_blades, c.rotor.chord_m, c.rotor.twist_deg) == (2.0, 4, 0.121, -8.0)
+    assert c.rotor.omega_rad_s == 109.12 and c.rotor.precone_deg == 2.5 and c.rotor.root_cutout_m == pytest.approx(0.22 * 2.0)
+    assert c.flight.advance_ratio == 0.15 and c.flight.shaft_tilt_deg == 5.4 and c.flight.descent_angle_deg == 6.0
+    assert (c.air.density_kg_m3, c.air.speed_of_sound_m_s, c.trim.thrust_n) == (1.2055, 341.7, 3300.0)
+    assert (c.bem.n_chordwise_per_surface, c.bem.n_spanwise, c.discretisation.n_azimuth, c.bem.n_wake_spirals) == (15, 18, 180, 2)
+    assert c.actuators.radius_m == pytest.approx((0.75 * 2.0, 0.90 * 2.0))
+    assert c.solver.inflow_tolerance == 1e-4 and c.bem.coupling_tolerance == 2e-2  # free wake: its own tolerance
     assert c.tip_mach == pytest.approx(0.6387, abs=1e-3)
     assert c.flight_speed_m_s == pytest.approx(32.9, abs=0.05)
     assert "190.12" in DEFAULT_CASE.read_text() and "typo" in DEFAULT_CASE.read_text()
@@ -30,7 +30,7 @@ def test_default_case_matches_design_table():
 
 def test_coarse_case_is_coarse():
     c = load_case(COARSE_CASE)
-    assert c.n_azimuth == 72 and c.bem_n_chordwise < 15 and c.bem_n_spanwise < 18
+    assert c.discretisation.n_azimuth == 72 and c.bem.n_chordwise_per_surface < 15 and c.bem.n_spanwise < 18
 
 
 @pytest.mark.parametrize("mutate, key", [

@@ -12,7 +12,7 @@ COARSE_CASE_PATH = Path(__file__).resolve().parents[2] / "src/bvi_rotor_sim/conf
 
 @pytest.fixture(scope="module")
 def case():
-    return load_case(COARSE_CASE_PATH).replace(envelope_max_torque_nm=300.0, envelope_max_torque_change_nm=100.0)
+    return load_case(COARSE_CASE_PATH).replace(envelope={"max_torque_nm": 300.0, "max_torque_change_nm": 100.0})
 
 
 def test_inside_the_envelope(case):
@@ -32,7 +32,7 @@ def test_defaults_let_the_controllers_limits_through():
     """Defaults: 400 N m peak, above the controller's safety.max_torque_nm (300 N m), and a change limit of
     twice that (none beyond the peak)."""
     base = load_case(COARSE_CASE_PATH)
-    assert (base.envelope_max_torque_nm, base.envelope_max_torque_change_nm) == (400.0, 800.0)
+    assert (base.envelope.max_torque_nm, base.envelope.max_torque_change_nm) == (400.0, 800.0)
     assert envelope_violation(base, np.full((2, 72), 300.0), np.full((2, 72), -300.0)) == ""
     assert envelope_violation(base, None, np.full((2, 72), 400.1)) != ""
 
@@ -43,7 +43,7 @@ def test_bad_envelope_key_named(tmp_path):
     bad.write_text(text)
     with pytest.raises(CaseError, match="envelope.max_torque_nm"):
         load_case(bad)
-    assert "envelope_max_torque_nm" in case_values(load_case(COARSE_CASE_PATH))
+    assert "max_torque_nm" in case_values(load_case(COARSE_CASE_PATH))["envelope"]
 
 
 def _solution(tip_deg, residual=1e-12, cn=0.1):
@@ -55,7 +55,7 @@ def _solution(tip_deg, residual=1e-12, cn=0.1):
 
 def test_solution_checks_twist_residual_and_divergence():
     from bvi_rotor_sim.envelope import solution_violation
-    case = load_case(COARSE_CASE_PATH).replace(envelope_max_twist_change_deg=2.0, envelope_max_solve_residual=1e-4)
+    case = load_case(COARSE_CASE_PATH).replace(envelope={"max_twist_change_deg": 2.0, "max_solve_residual": 1e-4})
     base = _solution(np.full(72, -1.0))
     assert solution_violation(case, base, _solution(np.full(72, 0.95))) == ""  # +1.95 deg
     assert solution_violation(case, base, _solution(np.full(72, -3.05))) == (
@@ -70,5 +70,5 @@ def test_solution_checks_twist_residual_and_divergence():
 
 def test_envelope_defaults_and_ranges():
     case = load_case(COARSE_CASE_PATH)
-    assert (case.envelope_max_twist_change_deg, case.envelope_max_solve_residual,
-            case.envelope_max_solve_wall_s) == (3.0, 1e-3, 1800.0)
+    assert (case.envelope.max_twist_change_deg, case.envelope.max_solve_residual,
+            case.envelope.max_solve_wall_s) == (3.0, 1e-3, 1800.0)

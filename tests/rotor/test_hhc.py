@@ -17,14 +17,14 @@ def case():
 
 
 def test_hhc_pitch_is_the_closed_form_and_off_by_default(case):
-    assert case.hhc_amplitude_deg == 0.0  # the shipped cases: the uncontrolled baseline
+    assert case.hhc.amplitude_deg == 0.0  # the shipped cases: the uncontrolled baseline
     base = AeroelasticBlade(case, "torsion_only")
-    hhc = AeroelasticBlade(case.replace(hhc_harmonic=3, hhc_amplitude_deg=0.8, hhc_phase_deg=300.0), "torsion_only")
+    hhc = AeroelasticBlade(case.replace(hhc={"harmonic": 3, "amplitude_deg": 0.8, "phase_deg": 300.0}), "torsion_only")
     controls = np.deg2rad([6.0, 1.0, -2.0])
     psi = base.psi
     th0 = base.pitch(controls, psi, "a")
     th1 = hhc.pitch(controls, psi, "a")
-    a, n, phi, om = np.deg2rad(0.8), 3, np.deg2rad(300.0), case.omega_rad_s
+    a, n, phi, om = np.deg2rad(0.8), 3, np.deg2rad(300.0), case.rotor.omega_rad_s
     arg = n * psi[:, None] - phi
     np.testing.assert_allclose(th1[0] - th0[0], np.broadcast_to(a * np.cos(arg), th0[0].shape), atol=1e-15)
     np.testing.assert_allclose(th1[1] - th0[1], np.broadcast_to(-a * n * om * np.sin(arg), th0[0].shape),
@@ -40,7 +40,7 @@ def test_hhc_is_a_case_file_input_with_ranges(case):
     data = yaml.safe_load(COARSE_CASE.read_text())
     data["hhc"] = {"harmonic": 3, "amplitude_deg": 0.8, "phase_deg": 180.0}
     c = case_from_dict(data, "hhc.yaml")
-    assert (c.hhc_harmonic, c.hhc_amplitude_deg, c.hhc_phase_deg) == (3, 0.8, 180.0)
+    assert (c.hhc.harmonic, c.hhc.amplitude_deg, c.hhc.phase_deg) == (3, 0.8, 180.0)
     data["hhc"]["amplitude_deg"] = 9.0
     with pytest.raises(CaseError, match=r"hhc.yaml: key 'hhc.amplitude_deg' = 9.0: out of the allowed range"):
         case_from_dict(data, "hhc.yaml")
@@ -57,14 +57,14 @@ def test_solution_carries_the_hhc_harmonic(case):
     from bvi_rotor_sim.inflow import UniformInflow
     from bvi_rotor_sim.postprocess import at_radius
     from bvi_rotor_sim.solver import solve_rotor
-    fixed = case.replace(trim_enabled=False)
-    hhc = fixed.replace(hhc_amplitude_deg=0.8, hhc_phase_deg=300.0)
+    fixed = case.replace(trim={"enabled": False})
+    hhc = fixed.replace(hhc={"amplitude_deg": 0.8, "phase_deg": 300.0})
     cn, tors = [], []
     for c in (fixed, hhc):
         s = solve_rotor(c, "torsion_only", inflow=UniformInflow(c))
         assert s.converged, s.message
-        cn.append(at_radius(s.cn_m2, s.radius_m, 0.75 * c.radius_m))
-        tors.append(at_radius(s.torsion_rad, s.radius_m, 0.75 * c.radius_m))
+        cn.append(at_radius(s.cn_m2, s.radius_m, 0.75 * c.rotor.radius_m))
+        tors.append(at_radius(s.torsion_rad, s.radius_m, 0.75 * c.rotor.radius_m))
     n = cn[0].size
     d_cn = np.fft.rfft(cn[1] - cn[0]) * 2 / n
     d_pitch = np.deg2rad(0.8) * np.exp(-1j * np.deg2rad(300.0)) + np.fft.rfft(tors[1] - tors[0])[3] * 2 / n

@@ -25,7 +25,7 @@ from tests.rotor.bvi2d_reference import parallel_bvi_reference, pulse_metrics, s
 GAMMA_NORM, MISS_CHORDS, CORE_CHORDS = 0.4, -0.25, 0.1
 FLAT = Airfoil("flat plate", 2.0 * np.pi, 0.0, 0.0, 0.0)
 CASE = load_case()
-CHORD_M, SOUND_M_S, RHO = CASE.chord_m, CASE.speed_of_sound_m_s, CASE.density_kg_m3
+CHORD_M, SOUND_M_S, RHO = CASE.rotor.chord_m, CASE.air.speed_of_sound_m_s, CASE.air.density_kg_m3
 SECTION_MACH = 0.87 * CASE.tip_mach  # HART II default: 0.87 * 0.6387 = 0.5557
 LOW_MACH = 0.05
 WINDOW = 3.0  # |travel| <= WINDOW chords: where the curves are compared

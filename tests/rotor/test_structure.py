@@ -11,9 +11,7 @@ WRIGHT = {0: (3.5160, 22.0345), 6: (7.3604, 26.8091), 12: (13.1702, 37.6031)}
 
 def _uniform_beam():
     return load_case().replace(
-        radius_m=1.0, clamp_radius_m=0.0, root_cutout_m=0.2, actuator_radius_m=(0.5, 0.9), mass_kg_m=1.0,
-        flap_stiffness_n_m2=1.0, lag_stiffness_n_m2=1e3, torsion_stiffness_n_m2=1e3, twist_deg=0.0,
-        precone_deg=0.0, torsional_inertia_kg_m=1e-3, n_flap_modes=6, n_lag_modes=2, n_torsion_modes=2)
+        rotor={"radius_m": 1.0, "clamp_radius_m": 0.0, "root_cutout_m": 0.2, "twist_deg": 0.0, "precone_deg": 0.0}, actuators={"radius_m": (0.5, 0.9)}, section={"mass_kg_m": 1.0, "flap_stiffness_n_m2": 1.0, "lag_stiffness_n_m2": 1e3, "torsion_stiffness_n_m2": 1e3, "torsional_inertia_kg_m": 1e-3}, structure={"n_flap_modes": 6, "n_lag_modes": 2, "n_torsion_modes": 2})
 
 
 @pytest.mark.parametrize("lam", sorted(WRIGHT))
@@ -47,7 +45,7 @@ def test_cumulative_quadrature_exact_on_polynomials():
 def test_uniform_rotating_lag_frequency_is_flap_minus_centrifugal_softening():
     # equal EI in both planes: the in-plane equation differs only by -m Omega^2 v, so w_lag^2 = w_flap^2 - Omega^2
     lam = 6.0
-    beam = _uniform_beam().replace(lag_stiffness_n_m2=1.0, n_lag_modes=6)
+    beam = _uniform_beam().replace(section={"lag_stiffness_n_m2": 1.0}, structure={"n_lag_modes": 6})
     modes = natural_modes(beam, omega_rad_s=lam)
     flap = [2 * np.pi * m.frequency_hz for m in modes if m.name.startswith("flap")]
     lag = [2 * np.pi * m.frequency_hz for m in modes if m.name.startswith("lag")]
@@ -57,9 +55,9 @@ def test_uniform_rotating_lag_frequency_is_flap_minus_centrifugal_softening():
 
 def test_uniform_rotating_torsion_frequency_includes_propeller_moment():
     # sin(pi x / 2L) is exact for a uniform fixed-free shaft: w^2 = (GJ / I)(pi / 2L)^2 + Omega^2 (zero pitch)
-    c = load_case().replace(twist_deg=0.0, precone_deg=0.0)
+    c = load_case().replace(rotor={"twist_deg": 0.0, "precone_deg": 0.0})
     f = first_frequencies_hz(c)["torsion 1"] * 2 * np.pi
-    length = c.radius_m - c.clamp_radius_m
-    expect = np.sqrt(c.torsion_stiffness_n_m2 / c.torsional_inertia_kg_m * (np.pi / (2 * length)) ** 2
-                     + c.omega_rad_s ** 2)
+    length = c.rotor.radius_m - c.rotor.clamp_radius_m
+    expect = np.sqrt(c.section.torsion_stiffness_n_m2 / c.section.torsional_inertia_kg_m * (np.pi / (2 * length)) ** 2
+                     + c.rotor.omega_rad_s ** 2)
     assert f == pytest.approx(expect, rel=1e-6)

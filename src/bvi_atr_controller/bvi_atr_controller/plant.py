@@ -54,8 +54,8 @@ def acoustic_outputs(case, solution, mic_position_m, z_harmonics=(6, 17), upsamp
     from bvi_acoustics.source import AcousticSource
     if getattr(solution, "surface", None) is None:
         raise PlantError("rotor solution has no surface pressure (no BEM ran): cannot compute the microphone SPL")
-    src = AcousticSource.from_surface(solution.surface, case.n_blades, case.omega_rad_s, case.freestream_velocity_m_s,
-                                      case.speed_of_sound_m_s, case.density_kg_m3)
+    src = AcousticSource.from_surface(solution.surface, case.rotor.n_blades, case.rotor.omega_rad_s, case.freestream_velocity_m_s,
+                                      case.air.speed_of_sound_m_s, case.air.density_kg_m3)
     mic = Microphones(["controller_mic"], np.asarray(mic_position_m, dtype=float).reshape(1, 3))
     try:
         res = microphone_levels(src, mic, z_harmonics=tuple(z_harmonics), upsample=upsample)

@@ -25,7 +25,7 @@ class AeroelasticBlade:
         self.n = self.st.dofs.n
         self.psi = azimuth_grid(case)
         self.n_t = self.psi.size
-        self.omega = case.omega_rad_s
+        self.omega = case.rotor.omega_rad_s
         self.d_psi = spectral_derivative_matrix(self.n_t)
         self.d1 = self.omega * self.d_psi
         self.d2 = self.d1 @ self.d1
@@ -34,7 +34,7 @@ class AeroelasticBlade:
         self.twist_a = self.st.twist_rad(self.r_a)
         self.airfoil = Airfoil.from_case(case)
         self.rot = hub_rotation(self.psi)  # (N, 3, 3) rotating -> hub
-        self.shape_at_actuators = self.st.torsion_shape_at_radius(case.actuator_radius_m)  # (n_t, 2)
+        self.shape_at_actuators = self.st.torsion_shape_at_radius(case.actuators.radius_m)  # (n_t, 2)
         self.set_inflow(np.zeros((self.n_t, self.r_a.size, 3)))
 
     def actuator_moments(self, torque_nm):
@@ -48,7 +48,7 @@ class AeroelasticBlade:
     def set_inflow(self, induced_hub_m_s, gust_hub_m_s=None):
         """Fix the induced velocity field (N_psi, N_r, 3, hub axes) the sections see.
 
-        case.gust_model 'quasi_steady': Greenberg with C(k) = 1 on the whole induced velocity, its
+        case.aero.gust_model 'quasi_steady': Greenberg with C(k) = 1 on the whole induced velocity, its
         spectral time derivative in the apparent-mass terms (the paper's sectional model as written).
         'indicial': no apparent mass on the induced velocity (it is no motion of the section); the part
         gust_hub_m_s (the wake of other blades and the blade's older wake) enters the circulatory lift
@@ -58,7 +58,7 @@ class AeroelasticBlade:
             raise ValueError(f"induced velocity has shape {v.shape}: expected {(self.n_t, self.r_a.size, 3)}")
         self.induced_hub = v.copy()
         self.gust_hub = None if gust_hub_m_s is None else np.array(gust_hub_m_s, dtype=float)
-        if self.case.gust_model == "quasi_steady":
+        if self.case.aero.gust_model == "quasi_steady":
             self.section_inflow_hub = v.copy()
             self.section_inflow_dot_hub = np.einsum("ij,jrk->irk", self.d1, v)
         else:
@@ -69,7 +69,7 @@ class AeroelasticBlade:
                     raise ValueError(f"gust velocity has shape {gust.shape}: expected {v.shape}")
                 speed = self.nominal_speed_m_s()
                 eff += indicial_circulatory_downwash(gust, speed, 2 * np.pi / self.n_t / self.omega,
-                                                     self.case.chord_m, speed / self.case.speed_of_sound_m_s) - gust
+                                                     self.case.rotor.chord_m, speed / self.case.air.speed_of_sound_m_s) - gust
             self.section_inflow_hub = eff
             self.section_inflow_dot_hub = np.zeros_like(eff)
         air = self.case.freestream_velocity_m_s[None, None, :] + self.section_inflow_hub
@@ -95,8 +95,8 @@ class AeroelasticBlade:
         theta = th0 + th1c * c + th1s * s + tw[None, :]
         theta_d = om * (-th1c * s + th1s * c) + 0.0 * tw[None, :]
         theta_dd = -om * om * (th1c * c + th1s * s) + 0.0 * tw[None, :]
-        if self.case.hhc_amplitude_deg > 0.0:  # exactly the trim pitch without it
-            h, h_d, h_dd = self.case.hhc_pitch_rad(psi, om)
+        if self.case.hhc.amplitude_deg > 0.0:  # exactly the trim pitch without it
+            h, h_d, h_dd = self.case.hhc.pitch_rad(psi, om)
             theta, theta_d, theta_dd = theta + h, theta_d + h_d, theta_dd + h_dd
         return theta, theta_d, theta_dd
 
@@ -151,9 +151,9 @@ class AeroelasticBlade:
         z_cross_n = np.stack([-nrm[..., 1], nrm[..., 0], np.zeros_like(w)], -1)
         vn_dot = _dot(air_dot - a_sec, nrm) + om * _dot(v_rel, z_cross_n) + thd * u_t
         c = self.case
-        loads = section_loads(u_t, v_n, vn_dot, thd, thdd, chord_m=c.chord_m, ea_chord=c.elastic_axis_chord,
-                              airfoil=self.airfoil, density_kg_m3=c.density_kg_m3,
-                              speed_of_sound_m_s=c.speed_of_sound_m_s)
+        loads = section_loads(u_t, v_n, vn_dot, thd, thdd, chord_m=c.rotor.chord_m, ea_chord=c.section.elastic_axis_chord,
+                              airfoil=self.airfoil, density_kg_m3=c.air.density_kg_m3,
+                              speed_of_sound_m_s=c.air.speed_of_sound_m_s)
         force = loads.normal_n_m[..., None] * nrm + loads.chordwise_n_m[..., None] * le
         ds = self.dr_a
         d = st.dofs

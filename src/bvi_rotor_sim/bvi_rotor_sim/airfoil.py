@@ -14,8 +14,8 @@ class Airfoil:
 
     @classmethod
     def from_case(cls, case) -> "Airfoil":
-        return cls(case.airfoil_name, case.lift_slope_per_rad,
-                   float(np.deg2rad(case.zero_lift_angle_deg)), case.cm0, case.cd0)
+        return cls(case.airfoil.name, case.airfoil.lift_slope_per_rad,
+                   float(np.deg2rad(case.airfoil.zero_lift_angle_deg)), case.airfoil.cm0, case.airfoil.cd0)
 
 
 def naca23012() -> Airfoil:

@@ -33,7 +33,7 @@ def _plots(sol, case, out):
     import matplotlib.pyplot as plt
 
     psi_deg = np.rad2deg(sol.azimuth_rad)
-    cnm2 = at_radius(sol.cn_m2, sol.radius_m, PLOT_RADIUS_R * case.radius_m)
+    cnm2 = at_radius(sol.cn_m2, sol.radius_m, PLOT_RADIUS_R * case.rotor.radius_m)
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax[0].plot(psi_deg, cnm2)
     ax[0].set_ylabel(r"$C_n M^2$")

@@ -18,12 +18,12 @@ def envelope_violation(case, torque_in_force_nm, torque_new_nm) -> str:
     new = np.asarray(torque_new_nm, dtype=float)
     old = np.zeros_like(new) if torque_in_force_nm is None else np.asarray(torque_in_force_nm, dtype=float)
     peak = float(np.max(np.abs(new), initial=0.0))
-    if peak > case.envelope_max_torque_nm:
-        return f"peak torque {peak:.4g} N m > envelope.max_torque_nm {case.envelope_max_torque_nm:.4g} N m"
+    if peak > case.envelope.max_torque_nm:
+        return f"peak torque {peak:.4g} N m > envelope.max_torque_nm {case.envelope.max_torque_nm:.4g} N m"
     change = float(np.max(np.abs(new - old), initial=0.0))
-    if change > case.envelope_max_torque_change_nm:
+    if change > case.envelope.max_torque_change_nm:
         return (f"torque change {change:.4g} N m from the command in force > envelope.max_torque_change_nm "
-                f"{case.envelope_max_torque_change_nm:.4g} N m")
+                f"{case.envelope.max_torque_change_nm:.4g} N m")
     return ""
 
 
@@ -33,12 +33,12 @@ def solution_violation(case, uncontrolled, solution) -> str:
     for name in ("cn_m2", "torsion_rad", "thrust_n"):
         if not np.all(np.isfinite(np.asarray(getattr(solution, name), dtype=float))):
             return f"the solve diverged: non-finite {name}"
-    if not solution.residual <= case.envelope_max_solve_residual:
+    if not solution.residual <= case.envelope.max_solve_residual:
         return (f"the solve did not settle: periodicity residual {solution.residual:.3g} > "
-                f"envelope.max_solve_residual {case.envelope_max_solve_residual:.3g}")
+                f"envelope.max_solve_residual {case.envelope.max_solve_residual:.3g}")
     change = np.rad2deg(np.asarray(solution.tip_torsion_rad) - np.asarray(uncontrolled.tip_torsion_rad))
     peak = float(np.max(np.abs(change), initial=0.0))
-    if peak > case.envelope_max_twist_change_deg:
+    if peak > case.envelope.max_twist_change_deg:
         return (f"tip twist change {peak:.3g} deg from the uncontrolled revolution > envelope.max_twist_change_deg "
-                f"{case.envelope_max_twist_change_deg:.3g} deg")
+                f"{case.envelope.max_twist_change_deg:.3g} deg")
     return ""

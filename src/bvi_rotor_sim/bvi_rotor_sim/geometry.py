@@ -4,12 +4,12 @@ import numpy as np
 
 def azimuth_grid(case) -> np.ndarray:
     """psi_rad = 2 pi i / N_psi, blade 1."""
-    return 2.0 * np.pi * np.arange(case.n_azimuth) / case.n_azimuth
+    return 2.0 * np.pi * np.arange(case.discretisation.n_azimuth) / case.discretisation.n_azimuth
 
 
 def aero_stations(case):
     """Mid-points and widths of n_radial equal strips from the root cutout to the tip."""
-    edges = np.linspace(case.root_cutout_m, case.radius_m, case.n_radial + 1)
+    edges = np.linspace(case.rotor.root_cutout_m, case.rotor.radius_m, case.discretisation.n_radial + 1)
     return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
 
 

@@ -19,14 +19,14 @@ class InflowModel(abc.ABC):
 
     def gust_velocity_m_s(self):
         """The part of induced_velocity_m_s() that reaches the sections as a gust (circulatory lift through
-        the indicial response, case.gust_model 'indicial'), or None: all of it is attached inflow."""
+        the indicial response, case.aero.gust_model 'indicial'), or None: all of it is attached inflow."""
         return None
 
 
 def momentum_area_m2(case):
     """Choice: the actuator disk is the thrust-carrying annulus from the root cutout to the tip
     (the cutout, 0.22 R by default, carries no load; Johnson, Helicopter Theory, effective disk area)."""
-    return np.pi * (case.radius_m ** 2 - case.root_cutout_m ** 2)
+    return np.pi * (case.rotor.radius_m ** 2 - case.rotor.root_cutout_m ** 2)
 
 
 def _momentum_induced_velocity(thrust_n, case):
@@ -39,7 +39,7 @@ def _momentum_induced_velocity(thrust_n, case):
     t = abs(float(thrust_n))
     if t == 0.0:
         return 0.0
-    k = 2.0 * case.density_kg_m3 * momentum_area_m2(case)
+    k = 2.0 * case.air.density_kg_m3 * momentum_area_m2(case)
 
     def g(v):
         return k * v * np.sqrt(vx * vx + (v - vz) ** 2) - t
@@ -60,7 +60,7 @@ class UniformInflow(InflowModel):
         self.psi_rad = azimuth_grid(case)
         self.r_m = aero_stations(case)[0]
         self.mean_induced_m_s = _momentum_induced_velocity(
-            case.thrust_target_n if thrust_n is None else thrust_n, case)
+            case.trim.thrust_n if thrust_n is None else thrust_n, case)
         self._last = None  # (induced velocity used, momentum value it produced)
 
     def _distribution(self):
@@ -105,7 +105,7 @@ class DreesInflow(UniformInflow):
 
     def _distribution(self):
         kx, ky = self.coefficients()
-        x = self.r_m[None, :] / self.case.radius_m
+        x = self.r_m[None, :] / self.case.rotor.radius_m
         return 1.0 + x * (kx * np.cos(self.psi_rad)[:, None] + ky * np.sin(self.psi_rad)[:, None])
 
 

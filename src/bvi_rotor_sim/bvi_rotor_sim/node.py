@@ -74,12 +74,12 @@ def rotor_info_fields(case, n_azimuth: int) -> dict:
                 seen.add(mode.name)
     except Exception as exc:  # informational message only; the loop does not depend on it
         print(f"bvi_rotor_sim: natural frequencies unavailable ({exc})", file=sys.stderr)
-    return dict(case_name=case.name, n_blades=case.n_blades, radius_m=case.radius_m, chord_m=case.chord_m,
-                root_cutout_m=case.root_cutout_m, omega_rad_s=case.omega_rad_s, precone_rad=case.precone_rad,
+    return dict(case_name=case.name, n_blades=case.rotor.n_blades, radius_m=case.rotor.radius_m, chord_m=case.rotor.chord_m,
+                root_cutout_m=case.rotor.root_cutout_m, omega_rad_s=case.rotor.omega_rad_s, precone_rad=case.precone_rad,
                 shaft_tilt_rad=case.shaft_tilt_rad, mode_name=names, natural_frequency_hz=freqs,
                 freestream_velocity_m_s=np.asarray(case.freestream_velocity_m_s),
-                speed_of_sound_m_s=case.speed_of_sound_m_s, density_kg_m3=case.density_kg_m3,
-                actuator_radius_m=np.asarray(case.actuator_radius_m, dtype=float), n_azimuth=n_azimuth)
+                speed_of_sound_m_s=case.air.speed_of_sound_m_s, density_kg_m3=case.air.density_kg_m3,
+                actuator_radius_m=np.asarray(case.actuators.radius_m, dtype=float), n_azimuth=n_azimuth)
 
 
 class RotorSimNode:
@@ -125,7 +125,7 @@ class RotorSimNode:
         self._fresh = False
         self._published = 0
         self.revolution = 0
-        self.period_s = 2 * np.pi / self.case.omega_rad_s
+        self.period_s = 2 * np.pi / self.case.rotor.omega_rad_s
         self.exit_code = 0
 
     def _on_command(self, msg):
@@ -173,9 +173,9 @@ class RotorSimNode:
         beyond the envelope, refuse it: the previous command and solution stay in force."""
         why = ""
         try:
-            solution, wall = self._solve(self.torque_nm, budget_s=self.case.envelope_max_solve_wall_s)
+            solution, wall = self._solve(self.torque_nm, budget_s=self.case.envelope.max_solve_wall_s)
         except BudgetExceeded:
-            why = f"the solve ran past envelope.max_solve_wall_s {self.case.envelope_max_solve_wall_s:g} s"
+            why = f"the solve ran past envelope.max_solve_wall_s {self.case.envelope.max_solve_wall_s:g} s"
         else:
             why = solution_violation(self.case, self.uncontrolled, solution)
         if not why:
@@ -196,7 +196,7 @@ class RotorSimNode:
 
     def _apply(self, msg) -> bool:
         """Adopt a command; False (kept the previous one) if its shape is wrong."""
-        n_psi = self.case.n_azimuth
+        n_psi = self.case.discretisation.n_azimuth
         torque = np.asarray(msg.torque_nm, dtype=float)
         if torque.size != 2 * n_psi or not np.all(np.isfinite(torque)):
             self.node.get_logger().error(f"/atr/torque_command step {msg.control_step}: torque_nm has "
@@ -220,7 +220,7 @@ class RotorSimNode:
                      model=self.model, n_azimuth=solution.azimuth_rad.size, n_radial=solution.radius_m.size,
                      n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s,
                      rejected_commands=self.rejected_commands, actuation=self.actuation,
-                     torque_nm=np.zeros((2, self.case.n_azimuth)) if self.torque_nm is None else self.torque_nm)
+                     torque_nm=np.zeros((2, self.case.discretisation.n_azimuth)) if self.torque_nm is None else self.torque_nm)
         self.pub_state.publish(stamp(state, t_sim))
         surface = getattr(solution, "surface", None)
         fresh = self._fresh
@@ -241,7 +241,7 @@ class RotorSimNode:
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
         spin = lambda s: executor.spin_once(timeout_sec=s)
-        info = fill(message_class("bvi_msgs/msg/RotorInfo")(), **rotor_info_fields(self.case, self.case.n_azimuth),
+        info = fill(message_class("bvi_msgs/msg/RotorInfo")(), **rotor_info_fields(self.case, self.case.discretisation.n_azimuth),
                     commands_authenticated=self.verifier is not None)
         self.pub_info.publish(stamp(info, 0.0))
         self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline; commands "
@@ -250,7 +250,7 @@ class RotorSimNode:
         spin(0.0)
         self.solution, wall = self._solve(None)
         if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)
-            self.solution, wall = self._solve(np.zeros((2, self.case.n_azimuth)))
+            self.solution, wall = self._solve(np.zeros((2, self.case.discretisation.n_azimuth)))
         self.uncontrolled = self.solution  # what the envelope measures the twist change from
         end = time.monotonic() + self.p["wait_for_subscribers_s"]
         while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \

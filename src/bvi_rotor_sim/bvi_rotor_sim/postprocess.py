@@ -26,10 +26,10 @@ def rotor_info_fields(case) -> dict:
     for mode in natural_modes(case):
         first.setdefault(mode.name, mode.frequency_hz)
     names = list(first)
-    return dict(case_name=case.name, n_blades=case.n_blades, radius_m=case.radius_m, chord_m=case.chord_m,
-                root_cutout_m=case.root_cutout_m, omega_rad_s=case.omega_rad_s, precone_rad=float(case.precone_rad),
+    return dict(case_name=case.name, n_blades=case.rotor.n_blades, radius_m=case.rotor.radius_m, chord_m=case.rotor.chord_m,
+                root_cutout_m=case.rotor.root_cutout_m, omega_rad_s=case.rotor.omega_rad_s, precone_rad=float(case.precone_rad),
                 shaft_tilt_rad=float(case.shaft_tilt_rad), mode_name=names,
                 natural_frequency_hz=[float(first[n]) for n in names],
                 freestream_velocity_m_s=[float(v) for v in case.freestream_velocity_m_s],
-                speed_of_sound_m_s=case.speed_of_sound_m_s, density_kg_m3=case.density_kg_m3,
-                actuator_radius_m=[float(r) for r in case.actuator_radius_m], n_azimuth=case.n_azimuth)
+                speed_of_sound_m_s=case.air.speed_of_sound_m_s, density_kg_m3=case.air.density_kg_m3,
+                actuator_radius_m=[float(r) for r in case.actuators.radius_m], n_azimuth=case.discretisation.n_azimuth)

@@ -2,7 +2,7 @@
 
 Loop: [trim Newton on the controls <- periodic response (harmonic balance + Newton)] with the
 induced velocity fixed, then inflow.update(kinematics), until the inflow change is below
-case.inflow_tolerance (case.bem_coupling_tolerance for the free-wake inflow). model="full": Eq. (1); model="torsion_only": Eq. (2).
+case.solver.inflow_tolerance (case.bem.coupling_tolerance for the free-wake inflow). model="full": Eq. (1); model="torsion_only": Eq. (2).
 """
 import time
 from dataclasses import dataclass, field
@@ -79,7 +79,7 @@ class _Problem:
         self.converged = False
 
     def solve(self, controls):
-        b, c = self.blade, self.case
+        b, c = self.blade, self.case.solver
         if b.model == "torsion_only":
             k, cc, m, f = linearise(b, controls)
             self.q, self.residual = solve_linear(k, cc, m, f, b.d1, b.d2, self.gen)
@@ -111,19 +111,19 @@ class _Problem:
                                               + out["loads"].moment_ea_nm_m[..., None] * out["tan"])).sum(1))
         rot = b.rot
         blade1 = np.concatenate([np.einsum("ikl,il->ik", rot, f_rot), np.einsum("ikl,il->ik", rot, m_rot)], 1)
-        hub = sum_blades(blade1, self.case.n_blades)
+        hub = sum_blades(blade1, self.case.rotor.n_blades)
         return out, hub
 
     def trim_residual(self, controls):
         self.solve(controls)
         _, hub = self.outputs(controls)
         mean = hub.mean(0)
-        return np.array([mean[2] - self.case.thrust_target_n, mean[3], mean[4]])
+        return np.array([mean[2] - self.case.trim.thrust_n, mean[3], mean[4]])
 
 
 def _kinematics(case, blade, out, thrust):
     rot = blade.rot[:, None]
-    qc = out["pos"] + (case.elastic_axis_chord - 0.25) * case.chord_m * out["le"]
+    qc = out["pos"] + (case.section.elastic_axis_chord - 0.25) * case.rotor.chord_m * out["le"]
 
     def hub(v):
         return np.einsum("irkl,irl->irk", np.broadcast_to(rot, v.shape[:2] + (3, 3)), v)
@@ -136,7 +136,7 @@ def _kinematics(case, blade, out, thrust):
 
 def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, progress=None) -> RotorSolution:
     """Trimmed periodic solution. torque_nm: (2, N_psi) ATR torques (N m, nose up) at
-    case.actuator_radius_m vs the blade's own azimuth; inflow: an InflowModel (default
+    case.actuators.radius_m vs the blade's own azimuth; inflow: an InflowModel (default
     UniformInflow); initial: a previous RotorSolution (warm start: state, controls, trim Jacobian);
     progress(dict) per trim iteration: iteration, inflow_iteration, controls_rad, residual
     ([thrust - target N, Mx N m, My N m]). Non-convergence: converged False + message, not an exception."""
@@ -147,7 +147,7 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     if initial is not None:
         trim_jac = initial.state.get("trim_jacobian")
         q_init = initial.state.get("q")
-        if initial.model == model and q_init is not None and q_init.shape[0] == case.n_azimuth:
+        if initial.model == model and q_init is not None and q_init.shape[0] == case.discretisation.n_azimuth:
             q0 = q_init
         controls = np.array(initial.trim_controls_rad, dtype=float)
     prob = _Problem(case, model, None, q0)
@@ -158,20 +158,21 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     if inflow is None:
         inflow = UniformInflow(case)
     prob.blade.set_inflow(inflow.induced_velocity_m_s(), inflow.gust_velocity_m_s())
-    # The inflow model names the case field holding its coupling tolerance (free wake: bem_coupling_tolerance).
-    inflow_tol = float(getattr(case, getattr(inflow, "coupling_tolerance_field", "inflow_tolerance")))
+    # The inflow model names the case key holding its coupling tolerance (free wake: bem.coupling_tolerance).
+    section, key = getattr(inflow, "coupling_tolerance_key", ("solver", "inflow_tolerance"))
+    inflow_tol = float(getattr(getattr(case, section), key))
     inflow_history, trim_history = [], []
     trim_ok = True
     controls = np.array(controls, dtype=float)
-    for outer in range(case.max_inflow_iterations):
-        if case.trim_enabled:
+    for outer in range(case.solver.max_inflow_iterations):
+        if case.trim.enabled:
             def report(info, outer=outer):
                 info = dict(info, inflow_iteration=outer)
                 trim_history.append(info)
                 if progress is not None:
                     progress(info)
-            tr = trim_newton(prob.trim_residual, controls, case.trim_thrust_tolerance_n,
-                             case.trim_moment_tolerance_nm, case.trim_max_iterations, report, jacobian=trim_jac)
+            tr = trim_newton(prob.trim_residual, controls, case.trim.thrust_tolerance_n,
+                             case.trim.moment_tolerance_nm, case.trim.max_iterations, report, jacobian=trim_jac)
             controls, trim_ok = tr.controls_rad, tr.converged
             trim_jac = tr.jacobian if tr.jacobian is not None else trim_jac
         else:
@@ -185,32 +186,32 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         if change < inflow_tol and getattr(inflow, "converged", True):  # free wake: its own tolerance too
             break
     mean = hub.mean(0)
-    trim_res = np.array([mean[2] - case.thrust_target_n, mean[3], mean[4]])
+    trim_res = np.array([mean[2] - case.trim.thrust_n, mean[3], mean[4]])
     wake_ok = bool(getattr(inflow, "converged", True))
     inflow_ok = inflow_history[-1] < inflow_tol and wake_ok
     surface = inflow.surface_pressure(kin) if hasattr(inflow, "surface_pressure") else None
     loads = out["loads"]
     d = prob.blade.st.dofs
-    converged = bool(prob.converged and inflow_ok and (trim_ok or not case.trim_enabled))
+    converged = bool(prob.converged and inflow_ok and (trim_ok or not case.trim.enabled))
     problems = []
     if not prob.converged:
-        problems.append(f"periodic response: relative residual {prob.residual:.3e} >= {case.periodic_tolerance:.1e} "
+        problems.append(f"periodic response: relative residual {prob.residual:.3e} >= {case.solver.periodic_tolerance:.1e} "
                         f"after {len(prob.periodic_history[-1])} Newton steps, history {prob.periodic_history[-1]}")
-    if case.trim_enabled and not trim_ok:
+    if case.trim.enabled and not trim_ok:
         hist = [np.round(h["residual"], 4).tolist() for h in trim_history if h["inflow_iteration"] == outer]
         problems.append(f"trim: residual [thrust N, Mx N m, My N m] history {hist} (tolerances "
-                        f"{case.trim_thrust_tolerance_n} N, {case.trim_moment_tolerance_nm} N m)")
+                        f"{case.trim.thrust_tolerance_n} N, {case.trim.moment_tolerance_nm} N m)")
     if not inflow_ok:
         problems.append(f"inflow coupling: relative change history {inflow_history} "
                         f"(tolerance {inflow_tol})" + ("" if wake_ok else "; free wake not converged"))
-    tip_shape = prob.blade.st.torsion_shape_at_radius([case.radius_m])[:, 0]
+    tip_shape = prob.blade.st.torsion_shape_at_radius([case.rotor.radius_m])[:, 0]
     return RotorSolution(
         model=model, azimuth_rad=prob.blade.psi.copy(), radius_m=prob.blade.r_a.copy(), cn_m2=loads.cn_m2,
         torsion_rad=out["phi"], flap_m=out["w"], lag_m=out["v"], torsion_modal=prob.q[:, d.torsion].copy(),
-        hub_loads=hub, hub_loads_nbrev_amplitude=harmonic_amplitude(hub, case.n_blades), thrust_n=thrust,
+        hub_loads=hub, hub_loads_nbrev_amplitude=harmonic_amplitude(hub, case.rotor.n_blades), thrust_n=thrust,
         trim_controls_rad=np.array(controls), residual=float(prob.residual), trim_residual_n=float(trim_res[0]),
         converged=converged, solve_wall_s=time.perf_counter() - t0, kinematics=kin, surface=surface,
-        n_azimuth=case.n_azimuth, n_radial=case.n_radial, n_torsion_modes=d.n_torsion, cn=loads.cn, cm=loads.cm,
+        n_azimuth=case.discretisation.n_azimuth, n_radial=case.discretisation.n_radial, n_torsion_modes=d.n_torsion, cn=loads.cn, cm=loads.cm,
         trim_residual=trim_res, tip_torsion_rad=prob.q[:, d.torsion] @ tip_shape, message="; ".join(problems),
         trim_history=trim_history, inflow_history=inflow_history,
         periodic_history=prob.periodic_history,

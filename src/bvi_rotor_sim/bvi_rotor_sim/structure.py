@@ -97,31 +97,31 @@ class BladeStructure:
             raise ValueError(f"model = {model!r}: allowed 'full' or 'torsion_only'")
         self.case = case
         self.model = model
-        self.omega = case.omega_rad_s if omega_rad_s is None else float(omega_rad_s)
-        nw, nv = (case.n_flap_modes, case.n_lag_modes) if model == "full" else (0, 0)
-        self.dofs = DofLayout(nw, nv, case.n_torsion_modes)
-        self.e = case.clamp_radius_m
-        self.length = case.radius_m - case.clamp_radius_m
-        self.xq, self.wq, self.cum = gauss_with_cumulative(case.n_quadrature, self.length)
+        self.omega = case.rotor.omega_rad_s if omega_rad_s is None else float(omega_rad_s)
+        nw, nv = (case.structure.n_flap_modes, case.structure.n_lag_modes) if model == "full" else (0, 0)
+        self.dofs = DofLayout(nw, nv, case.structure.n_torsion_modes)
+        self.e = case.rotor.clamp_radius_m
+        self.length = case.rotor.radius_m - case.rotor.clamp_radius_m
+        self.xq, self.wq, self.cum = gauss_with_cumulative(case.structure.n_quadrature, self.length)
         self.beta_p = case.precone_rad
-        m = case.mass_kg_m
+        m = case.section.mass_kg_m
         self.mass = np.full_like(self.xq, m)
-        self.e_g = case.cg_offset_chord * case.chord_m  # cg ahead of the elastic axis
-        self.i_cg = np.full_like(self.xq, case.torsional_inertia_kg_m - m * self.e_g ** 2)
-        self.ei_flap = np.full_like(self.xq, case.flap_stiffness_n_m2)
-        self.ei_lag = np.full_like(self.xq, case.lag_stiffness_n_m2)
-        self.gj = np.full_like(self.xq, case.torsion_stiffness_n_m2)
+        self.e_g = case.section.cg_offset_chord * case.rotor.chord_m  # cg ahead of the elastic axis
+        self.i_cg = np.full_like(self.xq, case.section.torsional_inertia_kg_m - m * self.e_g ** 2)
+        self.ei_flap = np.full_like(self.xq, case.section.flap_stiffness_n_m2)
+        self.ei_lag = np.full_like(self.xq, case.section.lag_stiffness_n_m2)
+        self.gj = np.full_like(self.xq, case.section.torsion_stiffness_n_m2)
         self.shapes_q = self.shapes_at(self.xq)
         self.twist_q = self.twist_rad(self.e + self.xq)
         self.damping = np.zeros((self.dofs.n, self.dofs.n))  # undamped while the modes are computed
-        self.damping = self._modal_damping(case.structural_damping_ratio)
+        self.damping = self._modal_damping(case.section.structural_damping_ratio)
 
     def twist_rad(self, r_m):
-        c = self.case
-        return np.deg2rad(c.twist_deg) * (np.asarray(r_m) / c.radius_m - c.twist_reference)
+        r = self.case.rotor
+        return np.deg2rad(r.twist_deg) * (np.asarray(r_m) / r.radius_m - r.twist_reference_r_over_r)
 
     def shapes_at(self, x):
-        nb = max(self.case.n_flap_modes, self.case.n_lag_modes)
+        nb = max(self.case.structure.n_flap_modes, self.case.structure.n_lag_modes)
         w0, w1, w2 = bending_shapes(x, self.length, nb)
         p0, p1 = torsion_shapes(x, self.length, self.dofs.n_torsion)
         d = self.dofs
@@ -276,7 +276,7 @@ def natural_modes(case, omega_rad_s=None, collective_rad=0.0, model="full"):
     sorted by frequency; each named by the motion that holds most of its kinetic energy."""
     from scipy.linalg import eig
 
-    st = BladeStructure(case.replace(structural_damping_ratio=0.0), model, omega_rad_s)
+    st = BladeStructure(case.replace(section={"structural_damping_ratio": 0.0}), model, omega_rad_s)
     mm, c, k = st.linearised(omega_rad_s, collective_rad)
     n = st.dofs.n
     a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(mm, k), -np.linalg.solve(mm, c)]])

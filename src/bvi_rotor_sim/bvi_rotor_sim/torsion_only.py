@@ -49,4 +49,4 @@ def torsion_operator(case, solution) -> TorsionOperator:
     blade.set_inflow(solution.state["induced_velocity_m_s"], solution.state.get("gust_velocity_m_s"))
     k, c, m, f = linearise(blade, solution.trim_controls_rad)
     return TorsionOperator(blade.psi.copy(), m, c, k, f, blade.shape_at_actuators.copy(),
-                           float(case.omega_rad_s), np.array(solution.torsion_modal, copy=True))
+                           float(case.rotor.omega_rad_s), np.array(solution.torsion_modal, copy=True))

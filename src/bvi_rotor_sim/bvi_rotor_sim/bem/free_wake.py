@@ -6,6 +6,7 @@ periodic trailing-edge jumps; (2) free-wake velocities at all markers (far + nea
 doublets as vortex rings, Rankine core); (3) relaxation of the periodic wake geometry along its
 characteristics. Stops when the induced field and the wake geometry change less than tolerance.
 """
+import dataclasses
 import copy
 import time
 
@@ -25,22 +26,21 @@ from .wake import PeriodicWake, momentum_inflow_m_s
 
 
 def settings_from_case(case, **overrides):
-    """BemSettings from the case's bem_* fields (paper resolution in hart2_default.yaml)."""
-    kw = dict(n_chordwise_per_side=int(case.bem_n_chordwise), n_spanwise=int(case.bem_n_spanwise),
-              iterations_per_pass=int(case.bem_wake_iterations_per_pass),
+    """BemSettings from the case's bem section (paper resolution in hart2_default.yaml): the keys of the same
+    name in both, and those the section names for the case file; the step and chord come from the case."""
+    bem = case.bem
+    same = {f.name for f in dataclasses.fields(BemSettings)} & {f.name for f in dataclasses.fields(bem)}
+    kw = {name: getattr(bem, name) for name in same}
+    if abs(bem.n_wake_spirals - round(bem.n_wake_spirals)) > 1e-9:
+        raise ValueError(f"{case.source}: bem.n_wake_spirals = {bem.n_wake_spirals}: whole spirals only")
+    kw.update(n_chordwise_per_side=bem.n_chordwise_per_surface, n_spirals=int(round(bem.n_wake_spirals)),
+              iterations_per_pass=bem.wake_iterations_per_pass,
               # Choice: the first coupling pass (prescribed wake) relaxes twice as often, not to
               # convergence: its blade response is about to change (coarse case: 25 wake iterations in
               # all with 6 here, 31 with 12).
-              max_iterations=2 * int(case.bem_wake_iterations_per_pass),
-              n_azimuth=int(case.n_azimuth), n_spirals=int(round(case.bem_n_wake_spirals)),
-              core_radius_chords=float(case.bem_vortex_core_radius_m) / float(case.chord_m),
-              gust_wake=case.gust_model == "indicial", gust_min_age_deg=float(case.bem_gust_min_age_deg),
-              gust_chordwise_points=int(case.bem_gust_chordwise_points),
-              inflow_substeps=int(case.bem_inflow_substeps), bc_substeps=int(case.bem_bc_substeps), core_model=case.bem_core_model,
-              core_growth=bool(case.bem_core_growth), rollup_age_deg=float(case.bem_rollup_age_deg),
-              wake_tolerance_core_fraction=float(case.bem_wake_tolerance_core_fraction))
-    if abs(case.bem_n_wake_spirals - round(case.bem_n_wake_spirals)) > 1e-9:
-        raise ValueError(f"{case.source}: bem.n_wake_spirals = {case.bem_n_wake_spirals}: whole spirals only")
+              max_iterations=2 * bem.wake_iterations_per_pass,
+              n_azimuth=case.discretisation.n_azimuth, core_radius_chords=bem.vortex_core_radius_m / case.rotor.chord_m,
+              gust_wake=case.aero.gust_model == "indicial")
     kw.update(overrides)
     return BemSettings(**kw)
 
@@ -49,7 +49,7 @@ class FreeWakeInflow(InflowModel):
     """Free-wake BEM inflow; also gives the blade surface pressure (SurfacePressureData)."""
 
     # solve_rotor's coupling tolerance: the case's bem.coupling_tolerance, not solver.inflow_tolerance.
-    coupling_tolerance_field = "bem_coupling_tolerance"
+    coupling_tolerance_key = ("bem", "coupling_tolerance")
 
     def __init__(self, rotor: BemRotor, settings: BemSettings = None, psi_rad=None, r_m=None,
                  thrust_n=0.0, progress=None):
@@ -87,7 +87,7 @@ class FreeWakeInflow(InflowModel):
         from ..geometry import aero_stations, azimuth_grid
         return cls(BemRotor.from_case(case), settings or settings_from_case(case),
                    psi_rad=azimuth_grid(case), r_m=aero_stations(case)[0],
-                   thrust_n=case.thrust_target_n, progress=progress)
+                   thrust_n=case.trim.thrust_n, progress=progress)
 
     def __deepcopy__(self, memo):
         """A copy that shares the LU-factored Morino solvers (read-only once factored; 80 MB per instant,

@@ -29,8 +29,8 @@ def solve_hover(case, settings, progress=None) -> FreeWakeInflow:
     """Free wake of the rigid rotor of `case` in hover (no freestream) at its initial collective."""
     rotor = dataclasses.replace(BemRotor.from_case(case), freestream_velocity_m_s=(0.0, 0.0, 0.0))
     kin = rigid_kinematics(rotor, settings.n_azimuth, collective_rad=case.initial_controls_rad[0],
-                           twist_rad=np.radians(case.twist_deg), precone_rad=case.precone_rad,
-                           thrust_n=case.thrust_target_n)
+                           twist_rad=np.radians(case.rotor.twist_deg), precone_rad=case.precone_rad,
+                           thrust_n=case.trim.thrust_n)
     fw = FreeWakeInflow(rotor, settings, progress=progress)
     fw.update(kin)
     return fw

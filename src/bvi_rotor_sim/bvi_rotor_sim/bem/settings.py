@@ -189,14 +189,8 @@ class BemRotor:
 
     @classmethod
     def from_case(cls, case):
-        """Read the fields from a RotorCase-like object (attributes of the same names)."""
-        names = ["n_blades", "radius_m", "chord_m", "root_cutout_m", "omega_rad_s",
-                 "freestream_velocity_m_s", "density_kg_m3"]
-        missing = [n for n in names if not hasattr(case, n)]
-        if missing:
-            raise ValueError(f"BemRotor.from_case: case {type(case).__name__} lacks {missing}")
-        kw = {n: getattr(case, n) for n in names}
-        kw["freestream_velocity_m_s"] = tuple(np.asarray(kw["freestream_velocity_m_s"], float))
-        if hasattr(case, "speed_of_sound_m_s"):
-            kw["speed_of_sound_m_s"] = case.speed_of_sound_m_s
-        return cls(**kw)
+        """The BEM's rotor data of a RotorCase."""
+        r, air = case.rotor, case.air
+        return cls(n_blades=r.n_blades, radius_m=r.radius_m, chord_m=r.chord_m, root_cutout_m=r.root_cutout_m,
+                   omega_rad_s=r.omega_rad_s, freestream_velocity_m_s=tuple(np.asarray(case.freestream_velocity_m_s, float)),
+                   density_kg_m3=air.density_kg_m3, speed_of_sound_m_s=air.speed_of_sound_m_s)
