@@ -1,19 +1,4 @@
-from setuptools import find_packages, setup
+from setuptools import setup
 
-package_name = 'bvi_ros'
-
-setup(
-    name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
-    data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
-    ],
-    install_requires=['setuptools'],
-    zip_safe=True,
-    maintainer='BVI team',
-    maintainer_email='dev@bvi-rotor.org',
-    description='ROS runtime shared by the BVI nodes',
-    license='Apache-2.0',
-)
+# Metadata, packages and console scripts are in setup.cfg; the ament index and data files colcon installs are here.
+setup(data_files=[('share/ament_index/resource_index/packages', ['resource/bvi_ros']), ('share/bvi_ros', ['package.xml'])])
