@@ -14,18 +14,36 @@ def ros_init(argv=None):
     return rclpy.utilities.remove_ros_args(argv)
 
 
-_BUSY = threading.Event()
+class StopSignal(threading.Event):
+    """The process's SIGINT/SIGTERM handler (installed by stop_event): sets itself, and inside an
+    `interruptible` computation also raises KeyboardInterrupt there. The handler is the one place that
+    knows whether a computation is running (`busy`), so no module state links the two."""
+
+    def __init__(self):
+        super().__init__()
+        self.busy = threading.Event()
+
+    def __call__(self, signum, frame):
+        self.set()
+        if self.busy.is_set():
+            self.busy.clear()
+            raise KeyboardInterrupt(f"signal {signum}")
 
 
 class interruptible:
     """Context of a long computation (a rotor solve, a case): SIGINT/SIGTERM inside it raises
-    KeyboardInterrupt there, so a node stops within one Python-level step instead of finishing it."""
+    KeyboardInterrupt there, so a node stops within one Python-level step instead of finishing it
+    (only once stop_event installed the handler; otherwise the signal acts as it would anyway)."""
 
     def __enter__(self):
-        _BUSY.set()
+        handler = signal.getsignal(signal.SIGTERM)
+        self._busy = handler.busy if isinstance(handler, StopSignal) else None
+        if self._busy is not None:
+            self._busy.set()
 
     def __exit__(self, *exc):
-        _BUSY.clear()
+        if self._busy is not None:
+            self._busy.clear()
         return False
 
 
@@ -53,17 +71,11 @@ class wall_budget:
         return False
 
 
-def stop_event() -> threading.Event:
+def stop_event() -> StopSignal:
     """An event set by SIGINT or SIGTERM (which also interrupt an `interruptible` computation)."""
-    event = threading.Event()
-
-    def handler(signum, frame):
-        event.set()
-        if _BUSY.is_set():
-            _BUSY.clear()
-            raise KeyboardInterrupt(f"signal {signum}")
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGTERM, handler)
+    event = StopSignal()
+    signal.signal(signal.SIGINT, event)
+    signal.signal(signal.SIGTERM, event)
     return event
 
 
