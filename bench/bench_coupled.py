@@ -12,7 +12,6 @@ Full run: the default case (paper resolution) with the only-torsion model; --qui
 (its controller-limit sweep: the first input only).
 Standalone: python3 bench/bench_coupled.py [--full] [--model full|torsion_only] [--torque-nm 50]
 """
-import copy
 import itertools
 import resource
 import sys
@@ -27,7 +26,7 @@ sys.path.insert(0, str(_ROOT / "src" / "bvi_atr_controller"))
 
 from bvi_rotor_sim.bem.free_wake import FreeWakeInflow  # noqa: E402
 from bvi_rotor_sim.case import load_case  # noqa: E402
-from bvi_rotor_sim.solver import solve_rotor  # noqa: E402
+from bvi_rotor_sim.response import RotorResponse  # noqa: E402
 from bvi_rotor_sim.torsion_only import torsion_operator  # noqa: E402
 
 
@@ -72,33 +71,45 @@ def controller_limit_torque_nm(ctrl, inverse, direction):
     return inverse.torque_nm(u), u, message
 
 
-def resolve(case, base, fw, torque, model="torsion_only", label="re-solve"):
-    """Re-solve from a copy of the converged state (solution, stats)."""
-    fw2 = copy.deepcopy(fw)
-    n0 = len(fw2.history)
-    fw2.progress = _wake_log(label)
+def resolve(response, torque, label="re-solve"):
+    """Re-solve through the rotor node's and the plant's path (RotorResponse: baseline state copied)
+    (solution, stats)."""
+    seen = {}
+
+    def prepare(fw):
+        fw.progress = _wake_log(label)
+        seen["n0"], seen["history"] = len(fw.history), fw.history  # the list only: no reference to the inflow
     t0 = time.perf_counter()
-    sol = solve_rotor(case, model=model, torque_nm=torque, inflow=fw2, initial=base)
+    sol = response.solve(torque, prepare=prepare)
+    base = response.baseline
     tip = np.degrees(sol.tip_torsion_rad - base.tip_torsion_rad)
     return sol, dict(wall_s=time.perf_counter() - t0, passes=len(sol.inflow_history),
-                     wake_iterations=len(fw2.history) - n0, converged=sol.converged, message=sol.message,
+                     wake_iterations=len(seen["history"]) - seen["n0"], converged=sol.converged, message=sol.message,
                      tip_p2p_deg=float(tip.max() - tip.min()), torque_max_nm=float(np.abs(torque).max()))
 
 
 def solve_pair(case, model="torsion_only", torque_amplitude_nm=50.0):
-    """(baseline solution, its inflow, stats) and the re-solve (solution, stats) after a torque change."""
-    fw = FreeWakeInflow.from_case(case)
-    fw.progress = _wake_log("baseline")
+    """(the RotorResponse with its baseline solved, baseline stats) and the re-solve (solution, stats)
+    after a torque change. The baseline is always solved here (never from the cache: its cost is measured)."""
+    def new_inflow():
+        fw = FreeWakeInflow.from_case(case)
+        fw.progress = _wake_log("baseline")
+        made.append((fw.history, fw))
+        return fw
+    made = []
+    response = RotorResponse(case, model, "free_wake", new_inflow=new_inflow)
     t0 = time.perf_counter()
-    base = solve_rotor(case, model=model, inflow=fw)
+    base = response.baseline
     t_base = time.perf_counter() - t0
-    stats = dict(wall_s=t_base, passes=len(base.inflow_history), wake_iterations=len(fw.history),
+    history, fw = made.pop()
+    stats = dict(wall_s=t_base, passes=len(base.inflow_history), wake_iterations=len(history),
                  factorisations=fw.n_factorisations, converged=base.converged, thrust_n=base.thrust_n,
                  message=base.message, inflow_history=base.inflow_history)
+    del fw  # the response keeps its own copy of the converged state
     psi = base.azimuth_rad
     torque = torque_amplitude_nm * np.stack([np.cos(24 * psi), np.sin(24 * psi)])
-    sol, re = resolve(case, base, fw, torque, model)
-    return base, fw, stats, sol, re
+    sol, re = resolve(response, torque)
+    return response, stats, sol, re
 
 
 def controller_limit_directions(n_u, n_combined=2, seed=6):
@@ -111,14 +122,15 @@ def controller_limit_directions(n_u, n_combined=2, seed=6):
 def run(quick: bool = True, model: str = "torsion_only", torque_nm: float = 50.0):
     name = "hart2_coarse" if quick else "hart2_default"
     case = load_case(_ROOT / "src" / "bvi_rotor_sim" / "config" / f"{name}.yaml")
-    base, fw, st, sol, re = solve_pair(case, model, torque_nm)
+    response, st, sol, re = solve_pair(case, model, torque_nm)
     del sol
+    base = response.baseline
     ctrl, inverse = _controller_and_inverse(case, base)
-    _, ident = resolve(case, base, fw, identification_torque_nm(ctrl, inverse), model, "identification case")
+    _, ident = resolve(response, identification_torque_nm(ctrl, inverse), "identification case")
     sweep = []
     for label, direction in controller_limit_directions(ctrl.n_u)[:1 if quick else None]:
         torque, _, _ = controller_limit_torque_nm(ctrl, inverse, direction)
-        _, r = resolve(case, base, fw, torque, model, f"controller limit {label}")
+        _, r = resolve(response, torque, f"controller limit {label}")
         sweep.append(dict(r, label=label))
     target = "" if quick else "; target < 10 min"
 

@@ -58,9 +58,12 @@ class RotorResponse:
     def _inflow_kw(inflow) -> dict:
         return {} if inflow is None else {"inflow": inflow}
 
-    def solve(self, torque_nm):
-        """The periodic solution under torque_nm, warm-started from the baseline and a copy of its inflow."""
+    def solve(self, torque_nm, prepare=None):
+        """The periodic solution under torque_nm, warm-started from the baseline and a copy of its inflow.
+        prepare(inflow): called with that copy before the solve (a benchmark's progress hook and counters)."""
         base = self.baseline
         inflow = None if self._baseline_inflow is None else copy.deepcopy(self._baseline_inflow)
+        if prepare is not None and inflow is not None:
+            prepare(inflow)
         return self._solve(self.case, model=self.model, torque_nm=torque_nm, initial=base,
                            **self._inflow_kw(inflow))
