@@ -143,13 +143,7 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     t0 = time.perf_counter()
     if model not in ("full", "torsion_only"):
         raise ValueError(f"model = {model!r}: allowed 'full' or 'torsion_only'")
-    q0, controls, trim_jac = None, case.initial_controls_rad, None
-    if initial is not None:
-        trim_jac = initial.state.get("trim_jacobian")
-        q_init = initial.state.get("q")
-        if initial.model == model and q_init is not None and q_init.shape[0] == case.discretisation.n_azimuth:
-            q0 = q_init
-        controls = np.array(initial.trim_controls_rad, dtype=float)
+    q0, controls, trim_jac = _warm_start(case, model, initial)
     prob = _Problem(case, model, None, q0)
     if q0 is not None and q0.shape[1] != prob.blade.n:
         prob.q = np.zeros((prob.blade.n_t, prob.blade.n))
@@ -161,9 +155,25 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     # The inflow model names the case key holding its coupling tolerance (free wake: bem.coupling_tolerance).
     section, key = getattr(inflow, "coupling_tolerance_key", ("solver", "inflow_tolerance"))
     inflow_tol = float(getattr(getattr(case, section), key))
+    run = _coupled_passes(case, prob, inflow, np.array(controls, dtype=float), trim_jac, inflow_tol, progress)
+    return _solution(case, model, prob, inflow, run, inflow_tol, t0)
+
+
+def _warm_start(case, model, initial):
+    """(periodic state or None, trim controls, trim Jacobian or None) to start from."""
+    if initial is None:
+        return None, case.initial_controls_rad, None
+    q_init = initial.state.get("q")
+    q0 = q_init if initial.model == model and q_init is not None and q_init.shape[0] == case.discretisation.n_azimuth \
+        else None
+    return q0, np.array(initial.trim_controls_rad, dtype=float), initial.state.get("trim_jacobian")
+
+
+def _coupled_passes(case, prob, inflow, controls, trim_jac, inflow_tol, progress) -> dict:
+    """Trim (or the periodic response at fixed controls) and inflow update, pass after pass, until the
+    inflow change is below inflow_tol and the inflow model (a free wake) has converged itself."""
     inflow_history, trim_history = [], []
     trim_ok = True
-    controls = np.array(controls, dtype=float)
     for outer in range(case.solver.max_inflow_iterations):
         if case.trim.enabled:
             def report(info, outer=outer):
@@ -185,6 +195,30 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
         prob.blade.set_inflow(inflow.induced_velocity_m_s(), inflow.gust_velocity_m_s())
         if change < inflow_tol and getattr(inflow, "converged", True):  # free wake: its own tolerance too
             break
+    return dict(controls=controls, trim_ok=trim_ok, trim_jac=trim_jac, out=out, hub=hub, thrust=thrust, kin=kin,
+                last_pass=outer, inflow_history=inflow_history, trim_history=trim_history)
+
+
+def _problems(case, prob, run, inflow_ok, wake_ok, inflow_tol) -> list:
+    """One line per part that did not converge (the solution's message)."""
+    problems = []
+    if not prob.converged:
+        problems.append(f"periodic response: relative residual {prob.residual:.3e} >= {case.solver.periodic_tolerance:.1e} "
+                        f"after {len(prob.periodic_history[-1])} Newton steps, history {prob.periodic_history[-1]}")
+    if case.trim.enabled and not run["trim_ok"]:
+        hist = [np.round(h["residual"], 4).tolist() for h in run["trim_history"] if h["inflow_iteration"] == run["last_pass"]]
+        problems.append(f"trim: residual [thrust N, Mx N m, My N m] history {hist} (tolerances "
+                        f"{case.trim.thrust_tolerance_n} N, {case.trim.moment_tolerance_nm} N m)")
+    if not inflow_ok:
+        problems.append(f"inflow coupling: relative change history {run['inflow_history']} "
+                        f"(tolerance {inflow_tol})" + ("" if wake_ok else "; free wake not converged"))
+    return problems
+
+
+def _solution(case, model, prob, inflow, run, inflow_tol, t0) -> RotorSolution:
+    """The RotorSolution of the last coupled pass (solve_wall_s: from t0, the surface pressure included)."""
+    controls, trim_ok, trim_jac, out, hub, kin = (run[k] for k in ("controls", "trim_ok", "trim_jac", "out", "hub", "kin"))
+    inflow_history = run["inflow_history"]
     mean = hub.mean(0)
     trim_res = np.array([mean[2] - case.trim.thrust_n, mean[3], mean[4]])
     wake_ok = bool(getattr(inflow, "converged", True))
@@ -193,27 +227,17 @@ def solve_rotor(case, model="full", torque_nm=None, inflow=None, initial=None, p
     loads = out["loads"]
     d = prob.blade.st.dofs
     converged = bool(prob.converged and inflow_ok and (trim_ok or not case.trim.enabled))
-    problems = []
-    if not prob.converged:
-        problems.append(f"periodic response: relative residual {prob.residual:.3e} >= {case.solver.periodic_tolerance:.1e} "
-                        f"after {len(prob.periodic_history[-1])} Newton steps, history {prob.periodic_history[-1]}")
-    if case.trim.enabled and not trim_ok:
-        hist = [np.round(h["residual"], 4).tolist() for h in trim_history if h["inflow_iteration"] == outer]
-        problems.append(f"trim: residual [thrust N, Mx N m, My N m] history {hist} (tolerances "
-                        f"{case.trim.thrust_tolerance_n} N, {case.trim.moment_tolerance_nm} N m)")
-    if not inflow_ok:
-        problems.append(f"inflow coupling: relative change history {inflow_history} "
-                        f"(tolerance {inflow_tol})" + ("" if wake_ok else "; free wake not converged"))
+    problems = _problems(case, prob, run, inflow_ok, wake_ok, inflow_tol)
     tip_shape = prob.blade.st.torsion_shape_at_radius([case.rotor.radius_m])[:, 0]
     return RotorSolution(
         model=model, azimuth_rad=prob.blade.psi.copy(), radius_m=prob.blade.r_a.copy(), cn_m2=loads.cn_m2,
         torsion_rad=out["phi"], flap_m=out["w"], lag_m=out["v"], torsion_modal=prob.q[:, d.torsion].copy(),
-        hub_loads=hub, hub_loads_nbrev_amplitude=harmonic_amplitude(hub, case.rotor.n_blades), thrust_n=thrust,
+        hub_loads=hub, hub_loads_nbrev_amplitude=harmonic_amplitude(hub, case.rotor.n_blades), thrust_n=run["thrust"],
         trim_controls_rad=np.array(controls), residual=float(prob.residual), trim_residual_n=float(trim_res[0]),
         converged=converged, solve_wall_s=time.perf_counter() - t0, kinematics=kin, surface=surface,
         n_azimuth=case.discretisation.n_azimuth, n_radial=case.discretisation.n_radial, n_torsion_modes=d.n_torsion, cn=loads.cn, cm=loads.cm,
         trim_residual=trim_res, tip_torsion_rad=prob.q[:, d.torsion] @ tip_shape, message="; ".join(problems),
-        trim_history=trim_history, inflow_history=inflow_history,
+        trim_history=run["trim_history"], inflow_history=inflow_history,
         periodic_history=prob.periodic_history,
         state={"q": prob.q.copy(), "induced_velocity_m_s": prob.blade.induced_hub.copy(),
                "gust_velocity_m_s": prob.blade.gust_hub, "case_name": case.name,
