@@ -6,6 +6,7 @@ Database as the serial run_database (Database.assemble orders results by case ke
         [--min-workers N] [--serial]        (--serial: evaluate in this process, no ROS)
 """
 import argparse
+import dataclasses
 import sys
 import time
 
@@ -24,6 +25,21 @@ def discover_workers(node) -> list:
     """Service names of the EvaluateControl workers visible on the domain."""
     return sorted(name for name, types in node.get_service_names_and_types()
                   if name.startswith(WORKER_SERVICE_PREFIX + "/") and EVALUATE_SERVICE_TYPE in types)
+
+
+@dataclasses.dataclass
+class _Round:
+    """The state of one Farm.run: cases queued and in flight (worker -> (index, case, future, t_start,
+    request)), attempts per case, results by case key, timing."""
+    queue: list
+    attempts: dict
+    results: dict
+    n_done: int
+    n_cases: int
+    progress: object = None
+    busy: dict = dataclasses.field(default_factory=dict)
+    t_cases: list = dataclasses.field(default_factory=list)
+    t0: float = dataclasses.field(default_factory=time.perf_counter)
 
 
 class Farm:
@@ -66,90 +82,103 @@ class Farm:
             self.spin(0.1)
 
     def run(self, cases, progress=None, existing=None, meta=None) -> Database:
+        """The database of `cases`: those of `existing` (same plant and model) kept, the others farmed one per
+        worker at a time; a case whose worker vanished, timed out or failed authentication goes to another."""
         cases = list(cases)
         have = {}
         if existing is not None and (existing.plant_key, existing.model) == (self.plant_key, self.model):
             have = dict(zip(existing.keys, existing.z_db))
         todo = [(i, c) for i, c in enumerate(cases) if case_key(self.plant_key, self.model, c.u_rad) not in have]
         results = {k: have[k] for k in (case_key(self.plant_key, self.model, c.u_rad) for c in cases) if k in have}
-        attempts = {i: 0 for i, _ in todo}
-        queue = list(todo)
-        busy = {}  # worker -> (index, case, future, t_start)
-        t0, n_done, t_cases = time.perf_counter(), len(results), []
+        r = _Round(queue=list(todo), attempts={i: 0 for i, _ in todo}, results=results, n_done=len(results),
+                   n_cases=len(cases), progress=progress)
         self.wait_for_workers()
         last_refresh = 0.0
-        while queue or busy:
+        while r.queue or r.busy:
             if self._stopped():
                 raise FarmError("stopped before the database was complete")
             now = time.monotonic()
             if now - last_refresh > 0.5:
-                self._refresh()
-                # a server that left the graph: our own client keeps the service *name* listed, so ask
-                # whether a server is still matched
-                alive = {w for w, client in self.clients.items() if client.service_is_ready()}
-                for worker in list(busy):
-                    i, c, future, ts, _ = busy[worker]
-                    gone = worker not in alive
-                    late = time.perf_counter() - ts > self.case_timeout_s
-                    if (gone or late) and not future.done():
-                        self.log(f"farm: worker {worker} {'vanished' if gone else 'timed out'} during case {i} "
-                                 f"({c.label}); retrying it elsewhere")
-                        del busy[worker]
-                        self._drop(worker)
-                        queue.insert(0, (i, c))
+                self._requeue_lost(r)
                 last_refresh = now
-            for worker, client in list(self.clients.items()):
-                if not queue:
-                    break
-                if worker in busy or not client.service_is_ready():
-                    continue
-                i, c = queue.pop(0)
-                attempts[i] += 1
-                if attempts[i] > self.max_attempts:
-                    raise FarmError(f"case {i} ({c.label}) lost its worker {self.max_attempts} times")
-                request = self.srv.Request(case_key=self.plant_key, case_index=i, model=self.model,
-                                           u_rad=np.asarray(c.u_rad, dtype=float))
-                if self.auth is not None:
-                    self.auth.sign_request(request)
-                busy[worker] = (i, c, client.call_async(request), time.perf_counter(), request)
-            if not busy and queue and not any(c.service_is_ready() for c in self.clients.values()):
+            self._dispatch(r)
+            if not r.busy and r.queue and not any(c.service_is_ready() for c in self.clients.values()):
                 self.log("farm: no worker ready; waiting for one")
                 self.min_workers = 1
                 self.wait_for_workers()
             self.spin(0.02)
-            for worker in list(busy):
-                i, c, future, ts, request = busy[worker]
-                if not future.done():
-                    continue
-                del busy[worker]
-                response = future.result()
-                why = self.auth.check_response(request, response) if self.auth and response is not None else ""
-                if why:  # an impostor (or a worker of another run): never let it into the database
-                    self.log(f"farm: worker {worker}: {why} (not this run's worker?); dropped, case {i} "
-                             f"({c.label}) retried elsewhere")
-                    self._drop(worker)
-                    queue.insert(0, (i, c))
-                    continue
-                if response is None or not response.success:
-                    why = "no response" if response is None else response.message
-                    raise FarmError(f"worker {worker} failed case {i} ({c.label}): {why}")
-                z = np.asarray(response.z_db, dtype=float)
-                if not np.all(np.isfinite(z)) or z.size == 0:
-                    raise FarmError(f"worker {worker} returned z {z.tolist()} for case {i} ({c.label})")
-                results[case_key(self.plant_key, self.model, c.u_rad)] = z
-                self.results_by_worker[worker] = self.results_by_worker.get(worker, 0) + 1
-                n_done += 1
-                t_cases.append(time.perf_counter() - ts)
-                if progress is not None:
-                    n_par = max(1, len(self.clients))
-                    left = len(queue) + len(busy)
-                    progress(Progress(n_done, len(cases), f"{c.label} on {worker.rsplit('/', 1)[-1]}",
-                                      t_cases[-1], time.perf_counter() - t0,
-                                      left * float(np.median(t_cases)) / n_par))
-        sizes = {np.asarray(z).size for z in results.values()}
+            self._collect(r)
+        sizes = {np.asarray(z).size for z in r.results.values()}
         if len(sizes) > 1:
             raise DatabaseError(f"cases returned z of different lengths {sorted(sizes)}")
-        return Database.assemble(cases, results, self.plant_key, self.model, meta)
+        return Database.assemble(cases, r.results, self.plant_key, self.model, meta)
+
+    def _requeue_lost(self, r):
+        """Cases in flight on a worker that left the graph or passed case_timeout_s go back to the queue."""
+        self._refresh()
+        # a server that left the graph: our own client keeps the service *name* listed, so ask whether a
+        # server is still matched
+        alive = {w for w, client in self.clients.items() if client.service_is_ready()}
+        for worker in list(r.busy):
+            i, c, future, ts, _ = r.busy[worker]
+            gone = worker not in alive
+            late = time.perf_counter() - ts > self.case_timeout_s
+            if (gone or late) and not future.done():
+                self.log(f"farm: worker {worker} {'vanished' if gone else 'timed out'} during case {i} "
+                         f"({c.label}); retrying it elsewhere")
+                del r.busy[worker]
+                self._drop(worker)
+                r.queue.insert(0, (i, c))
+
+    def _dispatch(self, r):
+        """One queued case to every ready worker without one."""
+        for worker, client in list(self.clients.items()):
+            if not r.queue:
+                break
+            if worker in r.busy or not client.service_is_ready():
+                continue
+            i, c = r.queue.pop(0)
+            r.attempts[i] += 1
+            if r.attempts[i] > self.max_attempts:
+                raise FarmError(f"case {i} ({c.label}) lost its worker {self.max_attempts} times")
+            request = self.srv.Request(case_key=self.plant_key, case_index=i, model=self.model,
+                                       u_rad=np.asarray(c.u_rad, dtype=float))
+            if self.auth is not None:
+                self.auth.sign_request(request)
+            r.busy[worker] = (i, c, client.call_async(request), time.perf_counter(), request)
+
+    def _collect(self, r):
+        """Take every answered case: an unauthenticated answer drops its worker (case retried elsewhere), a
+        failed or non-finite one ends the farm (FarmError)."""
+        for worker in list(r.busy):
+            i, c, future, ts, request = r.busy[worker]
+            if not future.done():
+                continue
+            del r.busy[worker]
+            response = future.result()
+            why = self.auth.check_response(request, response) if self.auth and response is not None else ""
+            if why:  # an impostor (or a worker of another run): never let it into the database
+                self.log(f"farm: worker {worker}: {why} (not this run's worker?); dropped, case {i} "
+                         f"({c.label}) retried elsewhere")
+                self._drop(worker)
+                r.queue.insert(0, (i, c))
+                continue
+            if response is None or not response.success:
+                why = "no response" if response is None else response.message
+                raise FarmError(f"worker {worker} failed case {i} ({c.label}): {why}")
+            z = np.asarray(response.z_db, dtype=float)
+            if not np.all(np.isfinite(z)) or z.size == 0:
+                raise FarmError(f"worker {worker} returned z {z.tolist()} for case {i} ({c.label})")
+            r.results[case_key(self.plant_key, self.model, c.u_rad)] = z
+            self.results_by_worker[worker] = self.results_by_worker.get(worker, 0) + 1
+            r.n_done += 1
+            r.t_cases.append(time.perf_counter() - ts)
+            if r.progress is not None:
+                n_par = max(1, len(self.clients))
+                left = len(r.queue) + len(r.busy)
+                r.progress(Progress(r.n_done, r.n_cases, f"{c.label} on {worker.rsplit('/', 1)[-1]}",
+                                    r.t_cases[-1], time.perf_counter() - r.t0,
+                                    left * float(np.median(r.t_cases)) / n_par))
 
     def _drop(self, worker):
         client = self.clients.pop(worker, None)
