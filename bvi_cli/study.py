@@ -9,7 +9,6 @@ controller_overrides of its own runs <bag_root>/controller_<stage>.yaml (those a
 """
 import argparse
 import json
-import re
 import shutil
 import sys
 import time
@@ -126,12 +125,7 @@ def run_stage(cfg, stage, bag: Path, controller_file: Path, watcher, env) -> dic
         codes = [launch.stop() for launch in reversed(launches)]
         if key_file is not None:
             shutil.rmtree(key_file.parent, ignore_errors=True)
-    database = None
-    for launch in launches:
-        for line in launch.lines:
-            m = re.search(r"identification database(?:: cached| saved to) (\S+)", line)
-            if m:
-                database = m.group(1)
+    database = watcher.database  # ControlStatus.database of the stage's controller
     if outcome != "finished":  # the launches' last lines say why (case rejected, node died, ...)
         outcome += ": " + " | ".join(line.strip() for launch in launches for line in launch.lines[-3:])[-600:]
     return {"outcome": outcome, "launch_exit": codes[::-1], "database": database, "commands": [" ".join(l.command_text()) for l in launches],
@@ -202,7 +196,7 @@ def _run_and_stamp(cfg, stage, bag, controller_file, watcher, env, info: dict):
     """Run one stage and write its stamp into its bag; (stamp, interrupted). info: hash, code_version, case."""
     if bag.exists():
         shutil.rmtree(bag)  # our own stage folder under the bag root: recomputed
-    watcher.harmonics.clear(), watcher.maps.clear(), watcher.commands.clear()
+    watcher.reset()
     _log(f"stage {stage.name}: start ({stage.kind}, rotor model {stage.model}"
          + (f", identification on {stage.identification_model}" if stage.kind == "closed_loop" else "") + ")")
     t0 = time.perf_counter()

@@ -50,6 +50,8 @@ class Watcher:
                                           topic_qos(topic))
         self.node.create_subscription(T("AtrCommand"), "/atr/torque_command", self._on_command,
                                       topic_qos("/atr/torque_command"))
+        self.database = None  # the identification database the controller names in its status
+        self.node.create_subscription(T("ControlStatus"), "/atr/status", self._on_status, topic_qos("/atr/status"))
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
 
@@ -58,6 +60,15 @@ class Watcher:
         the last sequence, so a replayed or reordered command does not count either."""
         from bvi_ros.command_auth import CommandVerifier, load_key_file
         self.verifier = CommandVerifier(load_key_file(key_file)) if key_file else None
+
+    def reset(self):
+        """Forget what earlier stages published."""
+        self.harmonics.clear(), self.maps.clear(), self.commands.clear()
+        self.database = None
+
+    def _on_status(self, msg):
+        if msg.database:
+            self.database = msg.database
 
     def _on_command(self, msg):
         if self.verifier is None or self.verifier.check(msg).ok:

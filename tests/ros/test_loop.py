@@ -146,12 +146,15 @@ def test_controller_node_commands_equal_the_core(loop):
     from bvi_cli.recorder import read_bag
     cfg = load_config(None, {"plant.model": "torsion_only"})
     _, key, inverse = build_plant("synthetic", cfg)
-    # the path the node logged (the cores' code digest in the key may change while tests run)
+    # the database the node names in its status, and in its log (the cores' code digest in the key may change
+    # while tests run, so it is not recomputed here)
+    steps = [arrays(m) for t, _, m in read_bag(loop["bag"], {"/atr/status"})]
+    named = {s["database"] for s in steps if s["state"] not in ("identifying",)}
     stem = re.search(r"identification database saved to (\S+) ", loop["launch_log"]).group(1)
+    assert named == {stem}, (named, stem)
     db = Database.load(stem)
     assert db.plant_key.startswith(key + "@code-")
     ctrl = make_controller(cfg, identify(db, cfg.degree), inverse)
-    steps = [arrays(m) for t, _, m in read_bag(loop["bag"], {"/atr/status"})]
     steps = [s for s in steps if s["state"] not in ("identifying", "settling", "finished")]
     commands = {c["control_step"]: c for c in (arrays(m) for _, _, m in read_bag(loop["bag"], {"/atr/torque_command"}))}
     assert len(steps) >= 2

@@ -79,6 +79,7 @@ class ControllerNode:
                                           liveliness=self._on_acoustics_writers))
         self.acoustics_alive = 0
         self.last_state = ControlState.IDENTIFYING
+        self.database = ""  # stem of the identification database, in every status once known
         self.node.create_subscription(T("RotorInfo"), "/rotor/info", self._on_info, topic_qos("/rotor/info"))
         self.info = None
         self.measurements = []
@@ -116,6 +117,7 @@ class ControllerNode:
                  u_rad=np.zeros(8) if self.controller is None else self.controller.u,
                  z_db=np.full(12, np.nan) if z is None else z, cost=cost)
         msg.state, msg.message = state, message or msg.message
+        msg.database = self.database
         if state != ControlState.HOLDING:
             self.last_state = state
         self.pub_status.publish(stamp(msg, self.sim_time_s))
@@ -166,6 +168,7 @@ class ControllerNode:
             db.save(stem)
             self._log(f"identification database saved to {stem} ({len(db)} cases, "
                       f"{time.perf_counter() - t0:.1f} s, per worker {farm.results_by_worker})")
+        self.database = str(stem)
         gradient = identify(db, self.cfg.degree)
         self._log(f"gradient identified: degree {self.cfg.degree}, min R^2 {np.nanmin(gradient.r2):.4f}")
         from .config import make_controller

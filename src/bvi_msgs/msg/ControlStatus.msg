@@ -28,3 +28,4 @@ string message
 bool limited
 bool step_undone               # the step missed its predicted decrease: back to the best point
 bool gradient_updated          # the adaptive gradient took this measurement
+string database                # identification database the gradient came from (path stem, without .npz/.json); empty before it is known
