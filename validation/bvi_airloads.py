@@ -4,7 +4,7 @@ Solves the default case (only-torsion model, free-wake BEM, trimmed), prints the
 0.87 R (bvi_rotor_sim.bvi_content: sign changes on the active sides, >= 10/rev peak-to-peak and peak
 azimuth per side, share of the >= 7/rev energy above 45/rev, mean) and the BVISPL maxima of the paper's
 plane 2.3 m below the hub, as JSON. --set applies case-file overrides (dotted section.field=value), for
-the convergence study (e.g. --set sections.inflow_substeps=8). About 7-10 min per case on 2 cores.
+the convergence study (e.g. --set bem.inflow_substeps=16). About 7-10 min per case on 2 cores.
 
     .venv/bin/python validation/bvi_airloads.py [--gust | --paper] [--case FILE] [--set KEY=VALUE ...] [--tag NAME] [--work DIR]
 """

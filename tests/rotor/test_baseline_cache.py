@@ -105,6 +105,72 @@ def test_free_wake_state_round_trip(tmp_path):
     np.testing.assert_array_equal(solved.surface_pressure().pressure_pa, loaded.surface_pressure().pressure_pa)
 
 
+def _coarse_free_wake_baseline(tmp_path):
+    """(case, make, solve, kin) of a short coarse free-wake baseline (two wake relaxations)."""
+    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
+    from bvi_rotor_sim.bem.rigid import rigid_kinematics
+    from bvi_rotor_sim.bem.settings import BemRotor, BemSettings
+
+    case = load_case(CASE)
+    rotor = BemRotor.from_case(case)
+    st = BemSettings.coarse(max_iterations=2, iterations_per_pass=1)
+    kin = lambda coll: rigid_kinematics(rotor, st.n_azimuth, collective_rad=np.radians(coll),
+                                        twist_rad=np.radians(-8.0), thrust_n=3300.0)
+
+    def solve(case, model, inflow):
+        inflow.update(kin(4.5))
+        return "solution"
+    return case, (lambda: FreeWakeInflow(rotor, st)), solve, kin
+
+
+@pytest.mark.slow
+def test_free_wake_factors_are_mapped_read_only_and_solve_alike(tmp_path, monkeypatch):
+    """The LU-factored blade systems are written once beside the baseline and memory-mapped read-only by
+    every process that loads it (one copy in the page cache per host), without factoring them again; a
+    state over the mapped factors continues bit for bit like one that factored its own."""
+    import copy
+
+    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
+    case, make, solve, kin = _coarse_free_wake_baseline(tmp_path)
+    _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    folder = tmp_path / f"{baseline_key(case, 'torsion_only', 'fw-test')}.factors"
+    assert {p.name for p in folder.iterdir()} == {"b.npy", "lu.npy", "piv.npy", "systems.pkl"}
+    own = copy.deepcopy(solved)
+    own.factor_systems()  # private factors at the same geometry: the reference
+    with monkeypatch.context() as m:
+        m.setattr(FreeWakeInflow, "factor_systems", lambda self: pytest.fail("factored again on loading"))
+        _, loaded = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    for state in (solved, loaded):
+        for sysm in state._systems:
+            lu, piv = sysm["solver"].lu
+            assert isinstance(lu, np.memmap) and not lu.flags.writeable and lu.flags.f_contiguous
+            assert isinstance(sysm["solver"].b, np.memmap)
+    for sa, sb in zip(loaded._systems, own._systems):
+        np.testing.assert_array_equal(sa["solver"].lu[0], sb["solver"].lu[0])
+        np.testing.assert_array_equal(sa["solver"].lu[1], sb["solver"].lu[1])
+    for state in (loaded, own):
+        state.update(kin(4.7))
+    np.testing.assert_array_equal(loaded.wake.mu, own.wake.mu)
+    np.testing.assert_array_equal(loaded.surface_pressure().pressure_pa, own.surface_pressure().pressure_pa)
+
+
+@pytest.mark.slow
+def test_free_wake_factors_of_another_geometry_are_not_used(tmp_path):
+    """A factors folder that does not belong to the state's geometry (or is unreadable) is refused: the
+    loader factors its own and writes the folder again."""
+    case, make, solve, kin = _coarse_free_wake_baseline(tmp_path)
+    _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    folder = tmp_path / f"{baseline_key(case, 'torsion_only', 'fw-test')}.factors"
+    moved = make()
+    moved.update(kin(6.0))
+    assert not moved.map_factors(folder)  # another blade position: not these factors
+    (folder / "systems.pkl").write_bytes(b"not a pickle")
+    assert not solved.map_factors(folder)
+    _, loaded = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    assert isinstance(loaded._systems[0]["solver"].lu[0], np.memmap)  # factored, written, mapped again
+    assert solved.map_factors(folder)
+
+
 def test_code_hash_covers_the_numerical_core_not_the_node(tmp_path):
     """The digest of a copy of the package: an edit of the node leaves it, an edit of the wake changes it,
     and the copy's digest equals the original's (files are named inside their package)."""

@@ -7,6 +7,7 @@ wait and load it, instead of all solving it at once on the same cores. The key c
 the model, the inflow model and the rotor package's source code.
 """
 import fcntl
+import shutil
 import hashlib
 import json
 import os
@@ -57,8 +58,7 @@ def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cach
                     stored = pickle.load(fh)
                 if stored.get("key") == key:
                     inflow = stored["inflow"]
-                    if hasattr(inflow, "factor_systems"):
-                        inflow.factor_systems()
+                    _factors(inflow, folder, key)
                     log(f"baseline: loaded {path} (waited {waited:.1f} s for the lock)")
                     return stored["solution"], inflow
                 log(f"baseline: {path} holds key {stored.get('key')!r}, not {key!r}: solving again")
@@ -71,8 +71,24 @@ def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cach
         with open(tmp, "wb") as fh:
             pickle.dump({"key": key, "solution": solution, "inflow": inflow}, fh, protocol=pickle.HIGHEST_PROTOCOL)
         os.replace(tmp, path)
-        if hasattr(inflow, "factor_systems"):
-            inflow.factor_systems()  # as the loading processes do: the same state everywhere
+        _factors(inflow, folder, key)  # as the loading processes do: the same state everywhere
         log(f"baseline: solved and stored {path}")
         return solution, inflow
 
+
+
+def _factors(inflow, folder: Path, key: str):
+    """Give a loaded inflow state its factored systems (a free wake's LU factors, the bulk of its memory):
+    memory-mapped from `<key>.factors/` beside the pickle, shared read-only by every process of the host;
+    the first process (under the lock) factors them and writes the folder."""
+    if getattr(inflow, "geometry", None) is None or not hasattr(inflow, "factor_systems"):
+        return
+    where = folder / f"{key}.factors"
+    if inflow.map_factors(where):
+        return
+    inflow.factor_systems()
+    tmp = folder / f"{key}.factors.tmp{os.getpid()}"
+    inflow.save_factors(tmp)
+    shutil.rmtree(where, ignore_errors=True)
+    os.replace(tmp, where)
+    inflow.map_factors(where)  # this process shares the mapped copy too (its private factors are dropped)

@@ -213,6 +213,53 @@ class FreeWakeInflow(InflowModel):
         out._systems = out._factored_nodes = out.progress = None
         return out
 
+    def save_factors(self, folder):
+        """Write the factored blade systems to folder: the source matrices, LU factors and pivots of every
+        instant stacked in b.npy, lu.npy, piv.npy (each instant's LU stored transposed, so that its slice read
+        back is Fortran-contiguous) and the rest of each system in systems.pkl. map_factors reads them back."""
+        import pickle
+        from pathlib import Path
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        facs = [s["solver"].factors() for s in self._systems]
+        n_inst, n = len(facs), facs[0]["lu"].shape[0]
+        for name, shape, dtype in (("b", (n_inst, n, n), facs[0]["b"].dtype), ("lu", (n_inst, n, n), facs[0]["lu"].dtype),
+                                   ("piv", (n_inst, n), facs[0]["piv"].dtype)):
+            out = np.lib.format.open_memmap(folder / f"{name}.npy", mode="w+", dtype=dtype, shape=shape)
+            for i, f in enumerate(facs):
+                out[i] = f[name].T if name == "lu" else f[name]
+            out.flush()
+            del out
+        rest = [dict({k: v for k, v in s.items() if k != "solver"}, te_upper=f["te_upper"], te_lower=f["te_lower"])
+                for s, f in zip(self._systems, facs)]
+        (folder / "systems.pkl").write_bytes(pickle.dumps({"factored_nodes": self._factored_nodes, "systems": rest},
+                                                          protocol=pickle.HIGHEST_PROTOCOL))
+
+    def map_factors(self, folder) -> bool:
+        """Take the factored blade systems that save_factors wrote at this geometry, memory-mapped read-only:
+        every process on a host that maps them shares one copy in the page cache, and none factors them again.
+        False (nothing changed) if the folder holds none or systems of another size."""
+        import pickle
+        from pathlib import Path
+        folder = Path(folder)
+        try:
+            stored = pickle.loads((folder / "systems.pkl").read_bytes())
+            rest = stored["systems"]
+            b, lu = (np.load(folder / f"{name}.npy", mmap_mode="r") for name in ("b", "lu"))
+            # the pivots in memory (a few kB per instant): LAPACK's getrs through scipy crashes on a read-only
+            # memory-mapped pivot array (scipy 1.17)
+            piv = np.load(folder / "piv.npy")
+        except (OSError, EOFError, ValueError, KeyError, TypeError, pickle.UnpicklingError):
+            return False
+        if (self.geometry is None or len(rest) != self.geometry.n_azimuth // self.rotor.n_blades or len(b) != len(rest)
+                or not np.array_equal(stored["factored_nodes"], self.geometry.body)):  # factored at this geometry only
+            return False
+        self._systems = [dict({k: v for k, v in r.items() if k not in ("te_upper", "te_lower")},
+                              solver=MorinoSolver.from_factors(b[i], lu[i].T, piv[i], r["te_upper"], r["te_lower"]))
+                         for i, r in enumerate(rest)]
+        self._factored_nodes = self.geometry.body.copy()
+        return True
+
     def factor_systems(self):
         """Build and LU-factor the blade systems of every instant at the current geometry (also
         after unpickling a state stored without them, baseline_cache)."""

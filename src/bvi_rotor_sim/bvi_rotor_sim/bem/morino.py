@@ -33,6 +33,19 @@ class MorinoSolver:
         self.lu = sla.lu_factor(system_matrix(c_body, c_wake, te_upper, te_lower),
                                 overwrite_a=True, check_finite=False)
 
+    def factors(self) -> dict:
+        """The arrays that define the factored system (from_factors builds a solver over them again)."""
+        lu, piv = self.lu
+        return dict(b=self.b, lu=lu, piv=piv, te_upper=self.te_upper, te_lower=self.te_lower)
+
+    @classmethod
+    def from_factors(cls, b, lu, piv, te_upper=None, te_lower=None):
+        """A solver over stored factors, e.g. read-only memory-mapped arrays: nothing is factored again.
+        lu must be Fortran-contiguous (as lu_factor gives it) or LAPACK copies it at every solve."""
+        new = cls.__new__(cls)
+        new.b, new.lu, new.te_upper, new.te_lower = b, (lu, piv), te_upper, te_lower
+        return new
+
     def solve(self, sigma, rhs_extra=None):
         """Panel potentials phi for source strengths sigma (+ an optional known right-hand side)."""
         rhs = self.b @ sigma
