@@ -33,7 +33,7 @@ def _smaps_mib() -> dict:
     return {"pss": out["Pss"], "private": out["Private_Clean"] + out["Private_Dirty"]}
 
 
-def _loader(case_path, mode, queue):
+def _loader(case_path, mode, queue, barrier):
     from bvi_rotor_sim.baseline_cache import solved_baseline
     from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
     from bvi_rotor_sim.case import load_case
@@ -48,15 +48,16 @@ def _loader(case_path, mode, queue):
     load_s = time.perf_counter() - t0
     for sysm in inflow._systems:  # every factor paged in, as a BEM sweep reads them
         sysm["solver"].solve(np.zeros(sysm["solver"].b.shape[1]))
+    barrier.wait(600)  # both loaded and paged in before either measures
     queue.put(dict(load_s=load_s, **_smaps_mib(),
                    factors_mib=sum(s["solver"].b.nbytes + s["solver"].lu[0].nbytes for s in inflow._systems) / 2 ** 20))
-    time.sleep(2.0)  # both loaders alive while the other measures
+    barrier.wait(600)  # both alive until both have measured
 
 
 def _two_loaders(case_path, mode):
     ctx = multiprocessing.get_context("spawn")
-    queue = ctx.Queue()
-    procs = [ctx.Process(target=_loader, args=(str(case_path), mode, queue)) for _ in range(2)]
+    queue, barrier = ctx.Queue(), ctx.Barrier(2)
+    procs = [ctx.Process(target=_loader, args=(str(case_path), mode, queue, barrier)) for _ in range(2)]
     for p in procs:
         p.start()
     results = [queue.get(timeout=3600) for _ in procs]
