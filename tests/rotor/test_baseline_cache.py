@@ -77,35 +77,7 @@ def test_concurrent_processes_solve_once(tmp_path):
         np.testing.assert_array_equal(np.load(tmp_path / f"cn{k}.npy"), ref)
 
 
-@pytest.mark.slow
-def test_free_wake_state_round_trip(tmp_path):
-    """A free-wake inflow stored without its LU factors and loaded (factors rebuilt) continues exactly
-    like the process that solved it."""
-    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
-    from bvi_rotor_sim.bem.rigid import rigid_kinematics
-    from bvi_rotor_sim.bem.settings import BemRotor, BemSettings
-
-    case = load_case(CASE)
-    rotor = BemRotor.from_case(case)
-    st = BemSettings.coarse(max_iterations=2, iterations_per_pass=1)
-    kin = lambda coll: rigid_kinematics(rotor, st.n_azimuth, collective_rad=np.radians(coll),
-                                        twist_rad=np.radians(-8.0), thrust_n=3300.0)
-
-    def solve(case, model, inflow):
-        inflow.update(kin(4.5))
-        return "solution"
-
-    make = lambda: FreeWakeInflow(rotor, st)
-    _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
-    _, loaded = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
-    assert loaded is not solved and loaded._systems is not None
-    solved.update(kin(4.7))
-    loaded.update(kin(4.7))
-    np.testing.assert_array_equal(solved.wake.mu, loaded.wake.mu)
-    np.testing.assert_array_equal(solved.surface_pressure().pressure_pa, loaded.surface_pressure().pressure_pa)
-
-
-def _coarse_free_wake_baseline(tmp_path):
+def _coarse_free_wake_baseline():
     """(case, make, solve, kin) of a short coarse free-wake baseline (two wake relaxations)."""
     from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
     from bvi_rotor_sim.bem.rigid import rigid_kinematics
@@ -124,6 +96,20 @@ def _coarse_free_wake_baseline(tmp_path):
 
 
 @pytest.mark.slow
+def test_free_wake_state_round_trip(tmp_path):
+    """A free-wake inflow stored without its LU factors and loaded (factors mapped from the cache)
+    continues exactly like the process that solved it."""
+    case, make, solve, kin = _coarse_free_wake_baseline()
+    _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    _, loaded = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
+    assert loaded is not solved and loaded._systems is not None
+    solved.update(kin(4.7))
+    loaded.update(kin(4.7))
+    np.testing.assert_array_equal(solved.wake.mu, loaded.wake.mu)
+    np.testing.assert_array_equal(solved.surface_pressure().pressure_pa, loaded.surface_pressure().pressure_pa)
+
+
+@pytest.mark.slow
 def test_free_wake_factors_are_mapped_read_only_and_solve_alike(tmp_path, monkeypatch):
     """The LU-factored blade systems are written once beside the baseline and memory-mapped read-only by
     every process that loads it (one copy in the page cache per host), without factoring them again; a
@@ -131,7 +117,7 @@ def test_free_wake_factors_are_mapped_read_only_and_solve_alike(tmp_path, monkey
     import copy
 
     from bvi_rotor_sim.bem.free_wake import FreeWakeInflow
-    case, make, solve, kin = _coarse_free_wake_baseline(tmp_path)
+    case, make, solve, kin = _coarse_free_wake_baseline()
     _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
     folder = tmp_path / f"{baseline_key(case, 'torsion_only', 'fw-test')}.factors"
     assert {p.name for p in folder.iterdir()} == {"b.npy", "lu.npy", "piv.npy", "systems.pkl"}
@@ -158,7 +144,7 @@ def test_free_wake_factors_are_mapped_read_only_and_solve_alike(tmp_path, monkey
 def test_free_wake_factors_of_another_geometry_are_not_used(tmp_path):
     """A factors folder that does not belong to the state's geometry (or is unreadable) is refused: the
     loader factors its own and writes the folder again."""
-    case, make, solve, kin = _coarse_free_wake_baseline(tmp_path)
+    case, make, solve, kin = _coarse_free_wake_baseline()
     _, solved = solved_baseline(case, "torsion_only", "fw-test", make, solve, cache_dir=tmp_path)
     folder = tmp_path / f"{baseline_key(case, 'torsion_only', 'fw-test')}.factors"
     moved = make()
