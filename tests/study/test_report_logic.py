@@ -591,8 +591,12 @@ def test_read_stamp_missing_or_corrupt_is_none(tmp_path):
 
 
 class _Watcher:
+    """Stand-in of study_ros.Watcher (what _run_and_stamp uses of it)."""
     def __init__(self):
-        self.harmonics, self.maps, self.commands = [], [], []
+        self.reset()
+
+    def reset(self):
+        self.harmonics, self.maps, self.commands, self.database = [], [], [], None
 
     def close(self):
         pass
