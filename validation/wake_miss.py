@@ -2,7 +2,9 @@
 
 For blade 1 at every azimuth step, the closest approach of every trailed wake leg (each blade's, at wake
 ages >= --min-age-deg) to the blade's trailing-edge point nearest r = --r-over-r R: distance and vertical
-offset in chords, which blade shed it, its age and its span node (the outermost node is the tip leg).
+offset in chords, which blade shed it, its age, its span node (the outermost node is the tip leg) and its
+circulation over the largest bound circulation (a leg between strips j-1 and j trails mu_j - mu_(j-1) of
+the rings it bounds, mu the trailing-edge potential jump shed at that age).
 The wake of blade k at step i is blade 1's wake at step i + k N / N_b (blades alike, periodic state).
 Reads the cached uncontrolled baseline of the case (cache/baselines; solved first if it is not there).
 
@@ -43,10 +45,12 @@ def miss_table(inflow, r_over_r=0.87, min_age_deg=45.0):
                 dist, t, q = segment_distance(p, m[lo:-1, j], m[lo + 1:, j])
                 a = int(np.argmin(dist))
                 if best is None or dist[a] < best[0]:
-                    best = (dist[a], q[a][2] - p[2], k, (lo + a + t[a]) * 360.0 / n, j)
-        dist, dz, k, age, j = best
+                    best = (dist[a], q[a][2] - p[2], k, (lo + a + t[a]) * 360.0 / n, j, lo + a)
+        dist, dz, k, age, j, ring = best
+        mu = np.concatenate([[0.0], w.mu[((i + k * n // nb) - ring) % n], [0.0]])  # rings shed `ring` steps ago
         rows.append(dict(psi_deg=360.0 * i / n, miss_c=dist / rotor.chord_m, dz_c=dz / rotor.chord_m,
-                         blade=k, age_deg=age, span_node=j, tip_leg=j == g.ns))
+                         blade=k, age_deg=age, span_node=j, tip_leg=j == g.ns,
+                         gamma_frac=float((mu[j + 1] - mu[j]) / np.abs(w.mu).max())))
     return rows
 
 
@@ -65,9 +69,10 @@ def main(argv=None) -> int:
     _, inflow = solved_baseline(case, "torsion_only", "free_wake", lambda: FreeWakeInflow.from_case(case), solve_rotor,
                                 cache_dir=ROOT / "cache" / "baselines")
     rows = miss_table(inflow, a.r_over_r, a.min_age_deg)
-    print(" psi   miss/c   dz/c  blade  age_deg  node")
+    print(" psi   miss/c   dz/c  blade  age_deg  node  gamma/max")
     for r in rows:
         print(f"{r['psi_deg']:5.0f} {r['miss_c']:7.2f} {r['dz_c']:7.2f} {r['blade']:5d} {r['age_deg']:8.1f} {r['span_node']:5d}"
+              f" {r['gamma_frac']:9.3f}"
               + ("  tip" if r["tip_leg"] else ""))
     if a.json:
         a.json.write_text(json.dumps(rows, indent=1))
