@@ -4,7 +4,8 @@ For blade 1 at every azimuth step, the closest approach of every trailed wake le
 ages >= --min-age-deg) to the blade's trailing-edge point nearest r = --r-over-r R: distance and vertical
 offset in chords, which blade shed it, its age, its span node (the outermost node is the tip leg) and its
 circulation over the largest bound circulation (a leg between strips j-1 and j trails mu_j - mu_(j-1) of
-the rings it bounds, mu the trailing-edge potential jump shed at that age).
+the rings it bounds, mu the trailing-edge potential jump shed at that age: a doublet sheet of strength mu
+is a vortex lattice of ring circulations mu, Katz & Plotkin, Low-Speed Aerodynamics, Sec. 10.4).
 The wake of blade k at step i is blade 1's wake at step i + k N / N_b (blades alike, periodic state).
 Reads the cached uncontrolled baseline of the case (cache/baselines; solved first if it is not there).
 
