@@ -55,6 +55,10 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
                          "(then export the same ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET on both)")
     ap.add_argument("--workers", type=int, default=2, help="identification worker processes (default 2)")
     ap.add_argument("--max-steps", type=int, default=0, help="control step limit (0 = controller config)")
+    # Choice: demo runs the rotor in real time (the demonstrator's point); run (the study's stages) as fast as possible
+    ap.add_argument("--pace", type=float, default=0.0 if need_config else 1.0,
+                    help="rotor revolutions at this multiple of real time (1 = 2 pi / Omega apart in wall time; "
+                         "0 = as fast as possible); default %(default)g")
     ap.add_argument("--settling", type=int, default=1, help="settling revolutions after each command")
     ap.add_argument("--noise-map-every", type=int, default=0, help="noise map every k revolutions (0 = default)")
     ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
@@ -145,7 +149,7 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
     if not nodes:
         raise UsageError(f"--nodes {args.nodes!r}: no node named; allowed {list(NODES)}")
     for flag, value, lo, hi in (("--workers", args.workers, 0, 64), ("--max-steps", args.max_steps, 0, 10000),
-                                ("--settling", args.settling, 0, 1000), ("--noise-map-every", args.noise_map_every,
+                                ("--settling", args.settling, 0, 1000), ("--pace", args.pace, 0.0, 100.0), ("--noise-map-every", args.noise_map_every,
                                                                          0, 100000),
                                 ("--timeout-s", args.timeout_s, 0.0, 30 * 86400.0)):
         if not lo <= value <= hi:
@@ -219,6 +223,7 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
     if "rotor" in nodes:
         children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
                                                         {**common, **key, "model": args.model, "inflow": args.inflow,
+                                                         "pace": float(args.pace),
                                                          "wait_for_subscribers": 2 if bag else 1}),
                                   env, on_line)
     if "acoustics" in nodes:

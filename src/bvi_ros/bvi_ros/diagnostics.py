@@ -88,9 +88,11 @@ class DiagnosticsPublisher:
     the node's executor spins). Choice: stale after 10 s without activity, the rotor's idle tick (5 s) twice."""
 
     def __init__(self, node, stats: TimingStats, period_s: float = 1.0, stale_after_s: float = 10.0,
-                 hardware_id: str = ""):
+                 hardware_id: str = "", extra=None):
+        """extra: () -> {name: float}, more values of the node's own (e.g. its Pacer's late revolutions)."""
         from diagnostic_msgs.msg import DiagnosticArray
         self.node, self.stats, self.stale_after_s = node, stats, float(stale_after_s)
+        self.extra = extra
         self.hardware_id = hardware_id or node.get_name()
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self.timer = node.create_timer(period_s, self.publish)
@@ -100,7 +102,8 @@ class DiagnosticsPublisher:
         level = self.stats.level(self.stale_after_s)
         status = DiagnosticStatus(level=bytes([level]), name=f"{self.node.get_name()}: timing",
                                   message=LEVELS[level], hardware_id=self.hardware_id)
-        status.values = [KeyValue(key=k, value=f"{v:.6g}") for k, v in self.stats.values().items()]
+        values = {**self.stats.values(), **(self.extra() if self.extra else {})}
+        status.values = [KeyValue(key=k, value=f"{v:.6g}") for k, v in values.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.node.get_clock().now().to_msg()
         arr.status = [status]

@@ -5,11 +5,15 @@ and /clock (simulated time); /atr/torque_command applied from the next revolutio
 A thin adapter over bvi_rotor_sim.case.load_case and bvi_rotor_sim.response.RotorResponse.
 Choice: the solver returns the periodic (steady) response to a torque law, so the node solves once per
 new command (warm start from the baseline) and publishes that periodic revolution as /rotor/blade_state
-at every revolution tick until the next command: the physics is identical and the loop is not paced by
-re-solving the same periodic state. /rotor/surface_pressure (MBs) goes out on the first revolution of
+at every revolution tick until the next command's solution is in force: the physics is identical and the
+loop is not paced by re-solving the same periodic state. The solves run in the node's own solver process
+(RotorSolver in a bvi_ros.background.BackgroundProcess, at a lower priority), so the loop never waits on
+them: with `pace` > 0 the revolutions go out on a wall-clock schedule (bvi_ros.pacing) during a solve too,
+carrying the command in force (control_step, torque_nm) until the new one is solved; with pace 0 no
+revolution goes out while a solve runs. /rotor/surface_pressure (MBs) goes out on the first revolution of
 each new solution and every `surface_every` revolutions (identical data in between would only fill the
-bag). After idle_after_revolutions ticks of one solution it ticks every idle_period_s until the next
-command. Without a controller it keeps running on the last command.
+bag). With pace 0, after idle_after_revolutions ticks of one solution it ticks every idle_period_s until
+the next command. Without a controller it keeps running on the last command.
 With `command_key_file` set (the launcher always sets it) only commands signed with that run's key are
 applied (bvi_ros.command_auth); the others are dropped, logged (at most one line per 10 s) and counted
 in BladeState.rejected_commands.
@@ -17,6 +21,7 @@ Watchdog (bvi_rotor_sim.watchdog): when the /atr/torque_command writer loses its
 controller has not reported a normal end on /atr/status, the torques ramp to zero over
 `watchdog_ramp_revolutions` revolutions (one solve each); BladeState.actuation says which.
 """
+import functools
 import sys
 import time
 
@@ -27,15 +32,19 @@ from bvi_rotor_sim.inflow import INFLOW_MODELS
 from bvi_rotor_sim.response import RotorResponse
 from bvi_rotor_sim.watchdog import CommandWatchdog
 from bvi_ros.wire import CLOCK_TOPIC, fill, message_class, qos, stamp, topic_qos
-from bvi_ros.runtime import BudgetExceeded, ParameterError, declare, interruptible, node_main, wall_budget
+from bvi_ros.runtime import ParameterError, declare, node_main
+from bvi_ros.background import BackgroundProcess
+from bvi_ros.pacing import Pacer
 from bvi_ros.command_auth import CommandAuthError, CommandVerifier, RejectLog, load_key_file
 from bvi_ros.diagnostics import DiagnosticsPublisher, TimingStats
 
 PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = src/bvi_rotor_sim/config/hart2_default.yaml", None),
     ("model", "torsion_only", "structural model", ("full", "torsion_only")),
-    ("revolution_period_s", 0.05, "wall-clock pause between revolution ticks (0 = as fast as possible)",
-     (0.0, 60.0)),
+    ("pace", 0.0, "revolutions at pace x real time: one every 2 pi / Omega / pace of wall time (1 = real time), "
+     "published on schedule while commands are solved in the background; 0 = as fast as possible: a revolution "
+     "every revolution_period_s, none while a solve runs (simulated time waits for the physics)", (0.0, 100.0)),
+    ("revolution_period_s", 0.05, "pace 0: wall-clock pause between revolution ticks", (0.0, 60.0)),
     ("max_revolutions", 0, "stop after this many revolutions (0 = run until stopped)", (0, 10_000_000)),
     ("inflow", "free_wake", "wake model; free_wake (the BEM) gives the surface pressure", INFLOW_MODELS),
     ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
@@ -47,9 +56,12 @@ PARAMETERS = [
     # Choice: once a solution has been published this many times, tick every idle_period_s: while the
     # controller identifies (32 min at the paper's resolution, measured) 20 identical revolutions a second would
     # write ~14 MB/s to the bag (measured, default case); a new command is applied at once either way.
-    ("idle_after_revolutions", 100, "revolutions of one solution at revolution_period_s before idling",
+    ("idle_after_revolutions", 100, "pace 0: revolutions of one solution at revolution_period_s before idling",
      (1, 10_000_000)),
-    ("idle_period_s", 5.0, "wall-clock pause between revolution ticks once idle", (0.0, 3600.0)),
+    ("idle_period_s", 5.0, "pace 0: wall-clock pause between revolution ticks once idle", (0.0, 3600.0)),
+    # Choice: nice 10, so that the paced loop (and the acoustics and the controller, at nice 0) take the
+    # cores first and the solver gets what is left.
+    ("solver_nice", 10, "scheduling-priority offset of the solver's own process (higher = lower priority)", (0, 19)),
     ("command_key_file", "", "this run's command key file (bvi_ros.command_auth; the launcher writes one per run): "
      "only /atr/torque_command messages signed with it are applied, the others are dropped and counted; "
      "empty = every command is applied unchecked, as before authentication (any process on the domain "
@@ -81,6 +93,17 @@ def rotor_info_fields(case, n_azimuth: int) -> dict:
                 freestream_velocity_m_s=np.asarray(case.freestream_velocity_m_s),
                 speed_of_sound_m_s=case.air.speed_of_sound_m_s, density_kg_m3=case.air.density_kg_m3,
                 actuator_radius_m=np.asarray(case.actuators.radius_m, dtype=float), n_azimuth=n_azimuth)
+
+
+class RotorSolver:
+    """The node's solver, run in its own process (bvi_ros.background): the periodic response to a torque law
+    through RotorResponse, the identification plant's path (None: the baseline)."""
+
+    def __init__(self, case, model: str, inflow: str):
+        self.response = RotorResponse(case, model, inflow)
+
+    def solve(self, torque_nm):
+        return self.response.baseline if torque_nm is None else self.response.solve(torque_nm)
 
 
 class RotorSimNode:
@@ -122,15 +145,22 @@ class RotorSimNode:
         self.step = 0  # control step in force
         self.torque_nm = None
         self.solution = None
-        self.response = RotorResponse(self.case, self.model, self.p["inflow"], log=self._log)
+        self.solver = None  # the BackgroundProcess that solves (RotorSolver), started in run()
+        self.job = None  # (kind, control step, torque_nm) of the solve in the solver process
+        self.failed = ""  # why the last collected solve was not adopted
+        self.wall_s = 0.0  # solve wall time of the solution in force
+        self._ramp_note = ""
         self._fresh = False
         self._published = 0
         self.revolution = 0
         self.period_s = 2 * np.pi / self.case.rotor.omega_rad_s
         self.exit_code = 0
-        # /diagnostics: revolution rate and jitter against revolution_period_s (or idle_period_s), solve times
-        self.timing = TimingStats(deadline_s=self.p["revolution_period_s"] or None)
-        self.diagnostics = DiagnosticsPublisher(self.node, self.timing)
+        # Paced: one revolution every 2 pi / Omega / pace of wall time, whatever the solver does (bvi_ros.pacing)
+        self.pacer = Pacer.for_pace(self.period_s, self.p["pace"])
+        # /diagnostics: revolution rate and jitter against the paced period (pace 0: revolution_period_s, or
+        # idle_period_s), late revolutions, solve times
+        self.timing = TimingStats(deadline_s=self.pacer.period_s if self.pacer else (self.p["revolution_period_s"] or None))
+        self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=self.pacer.values if self.pacer else None)
 
     def _on_command(self, msg):
         if self.verifier is not None:
@@ -154,42 +184,80 @@ class RotorSimNode:
     def _log(self, text):
         self.node.get_logger().info(text)
 
-    def _solve(self, torque_nm, budget_s=None):
-        """The rotor's response to torque_nm (None: the baseline), through the same RotorResponse as the
-        identification plant, so a command gives the z the database predicts. budget_s: stop the solve
-        after this wall time (BudgetExceeded)."""
-        t0 = time.perf_counter()
-        with interruptible():
-            if budget_s is None:
-                solution = self.response.baseline if torque_nm is None else self.response.solve(torque_nm)
+    def _submit(self, kind: str, step: int, torque_nm, budget_s=None):
+        """Ask the solver process for the periodic response to torque_nm (None: the baseline); the loop goes
+        on publishing the solution in force until _collect adopts the new one."""
+        self.job = (kind, step, torque_nm)
+        self.solver.submit(kind, "solve", torque_nm, budget_s=budget_s)
+
+    def _collect(self) -> bool:
+        """Adopt the solver's answer once it is there (True then). A command whose solve overruns its budget,
+        fails, diverges or twists the blade beyond the envelope is refused: the command in force stays."""
+        out = self.solver.poll()
+        if out is None:
+            return False
+        kind, step, torque = self.job
+        self.job = None
+        self.timing.compute(out.wall_s)
+        why = ""
+        if not out.ok:
+            why = (f"the solve ran past envelope.max_solve_wall_s {self.case.envelope.max_solve_wall_s:g} s"
+                   if out.over_budget else f"the solve failed: {out.error}")
+        elif kind == "command":
+            why = solution_violation(self.case, self.uncontrolled, out.value)
+        if why:
+            if kind == "command":
+                self.rejected_commands += 1
+                self.node.get_logger().error(f"/atr/torque_command step {step} refused after solving "
+                                             f"({self.case.source}): {why}; the previous command stays in force")
             else:
-                with wall_budget(budget_s):
-                    solution = self.response.solve(torque_nm)
+                self.node.get_logger().error(f"{kind}: {why}; the torques in force stay")
+            self.failed = why
+            return True
+        self.solution, self.wall_s = out.value, out.wall_s
+        if kind in ("command", "ramp"):
+            self.step, self.torque_nm = step, torque
+        if kind == "ramp":
+            self.actuation = self._ramp_note
+        elif kind == "command":
+            self.actuation = "command"
         self._fresh = True  # the next published revolution carries the new surface pressure
         self._published = 0  # revolutions of this solution published so far
-        wall = time.perf_counter() - t0
-        self.timing.compute(wall)
-        self._log(f"solved control step {self.step}: residual {solution.residual:.2e}, thrust "
-                  f"{solution.thrust_n:.1f} N, {wall:.2f} s")
-        return solution, wall
+        self._log(f"solved control step {self.step} ({kind}): residual {out.value.residual:.2e}, thrust "
+                  f"{out.value.thrust_n:.1f} N, {out.wall_s:.2f} s")
+        return True
 
-    def _solve_command(self, msg, previous):
-        """Solve the command just adopted; if the solve overruns its budget, diverges or twists the blade
-        beyond the envelope, refuse it: the previous command and solution stay in force."""
-        why = ""
-        try:
-            solution, wall = self._solve(self.torque_nm, budget_s=self.case.envelope.max_solve_wall_s)
-        except BudgetExceeded:
-            why = f"the solve ran past envelope.max_solve_wall_s {self.case.envelope.max_solve_wall_s:g} s"
+    def _start_next(self):
+        """With the solver idle: solve the newest command, or the watchdog's next ramp revolution."""
+        if self.pending is not None and self.pending.control_step != self.step:
+            msg, self.pending = self.pending, None
+            torque = self._check(msg)
+            if torque is not None:
+                self.watchdog.command_applied()
+                self._log(f"revolution {self.revolution}: applying control step {msg.control_step}")
+                self._submit("command", int(msg.control_step), torque, budget_s=self.case.envelope.max_solve_wall_s)
+                return
+        elif self.pending is not None:
+            self.pending = None
+        act = self.watchdog.next(self.torque_nm, time.monotonic())
+        if act.torque_nm is not self.torque_nm:
+            self._ramp_note = act.note
+            self._log(f"revolution {self.revolution}: {act.note}: peak torque "
+                      f"{float(np.max(np.abs(act.torque_nm))):.3g} N m")
+            self._submit("ramp", self.step, act.torque_nm)
         else:
-            why = solution_violation(self.case, self.uncontrolled, solution)
-        if not why:
-            return solution, wall
-        self.rejected_commands += 1
-        self.solution, wall, self.torque_nm, self.step = previous
-        self.node.get_logger().error(f"/atr/torque_command step {msg.control_step} refused after solving "
-                                     f"({self.case.source}): {why}; the previous command stays in force")
-        return self.solution, wall
+            self.actuation = act.note
+
+    def _solve_at_start(self, torque_nm, stop, spin):
+        """A start-up solve (the baseline, the uncontrolled revolution): spin until the solver answers."""
+        self._submit("start-up", self.step, torque_nm)
+        while not stop.is_set():
+            if self._collect():
+                if self.failed:
+                    raise RuntimeError(f"start-up solve failed: {self.failed}")
+                return True
+            spin(0.05)
+        return False
 
     def _flush(self, timeout_s: float = 10.0):
         """Before exiting on max_revolutions: wait (bounded) until every reliable subscriber has acknowledged
@@ -199,24 +267,24 @@ class RotorSimNode:
         for pub in (self.pub_state, self.pub_surface, self.pub_info):
             pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
-    def _apply(self, msg) -> bool:
-        """Adopt a command; False (kept the previous one) if its shape is wrong."""
+    def _check(self, msg):
+        """The command's torques (2, N_psi), or None (refused, logged) if its shape is wrong or it leaves the
+        rotor's envelope; the command in force stays then."""
         n_psi = self.case.discretisation.n_azimuth
         torque = np.asarray(msg.torque_nm, dtype=float)
         if torque.size != 2 * n_psi or not np.all(np.isfinite(torque)):
             self.node.get_logger().error(f"/atr/torque_command step {msg.control_step}: torque_nm has "
                                          f"{torque.size} values (expected 2 x {n_psi}) or non-finite ones; "
                                          "ignored, the previous command stays in force")
-            return False
+            return None
         why = envelope_violation(self.case, self.torque_nm, torque.reshape(2, n_psi))
         if why:
             self.rejected_commands += 1
             self.node.get_logger().error(f"/atr/torque_command step {msg.control_step} outside the rotor's "
                                          f"envelope ({self.case.source}): {why}; refused, the previous command "
                                          "stays in force")
-            return False
-        self.torque_nm, self.step = torque.reshape(2, n_psi), int(msg.control_step)
-        return True
+            return None
+        return torque.reshape(2, n_psi)
 
     def _publish(self, solution, wall_s):
         t_sim = self.revolution * self.period_s
@@ -240,8 +308,25 @@ class RotorSimNode:
         clock.clock.sec, clock.clock.nanosec = sec, int((t_sim - sec) * 1e9)
         self.pub_clock.publish(clock)
 
+    def _due(self) -> bool:
+        """Whether the next revolution goes out now. Paced: on the Pacer's schedule, whatever the solver is
+        doing. Pace 0: simulated time waits for the physics (no revolution while a solve runs), then a
+        revolution every revolution_period_s (idle_period_s once idle; at once for a new solution)."""
+        if self.pacer is not None:
+            return self.pacer.due()
+        if self.job is not None:
+            return False
+        idle = self._published >= self.p["idle_after_revolutions"]
+        return self._fresh or time.monotonic() >= self._next_tick_s or (idle and self.pending is not None)
+
+    def _wait_s(self) -> float:
+        if self.pacer is not None:
+            return self.pacer.wait_s()
+        if self.job is not None:
+            return 0.05  # the solver's answer is polled at this interval
+        return max(0.0, self._next_tick_s - time.monotonic())
+
     def run(self, stop):
-        import rclpy
         from rclpy.executors import SingleThreadedExecutor
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
@@ -249,52 +334,57 @@ class RotorSimNode:
         info = fill(message_class("bvi_msgs/msg/RotorInfo")(), **rotor_info_fields(self.case, self.case.discretisation.n_azimuth),
                     commands_authenticated=self.verifier is not None)
         self.pub_info.publish(stamp(info, 0.0))
-        self._log(f"case {self.case.name} ({self.case.source}), model {self.model}: solving the baseline; commands "
+        self._log(f"case {self.case.name} ({self.case.source}), model {self.model}, "
+                  + (f"pace {self.p['pace']:g} x real time" if self.pacer else "as fast as possible")
+                  + ": solving the baseline; commands "
                   + (f"authenticated (run {self.verifier.key.run_id})" if self.verifier else "NOT authenticated "
                      "(no command_key_file: any process on the domain can command the rotor)"))
         spin(0.0)
-        self.solution, wall = self._solve(None)
-        if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)
-            self.solution, wall = self._solve(np.zeros((2, self.case.discretisation.n_azimuth)))
-        self.uncontrolled = self.solution  # what the envelope measures the twist change from
-        end = time.monotonic() + self.p["wait_for_subscribers_s"]
-        while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \
-                and time.monotonic() < end:
-            spin(0.05)
+        self.solver = BackgroundProcess(functools.partial(RotorSolver, self.case, self.model, self.p["inflow"]),
+                                        nice=self.p["solver_nice"])
+        try:
+            if not self._solve_at_start(None, stop, spin):
+                return
+            if self.p["inflow"] == "free_wake":  # the uncontrolled revolution on the path of every command (plant.py)
+                if not self._solve_at_start(np.zeros((2, self.case.discretisation.n_azimuth)), stop, spin):
+                    return
+            self.uncontrolled = self.solution  # what the envelope measures the twist change from
+            end = time.monotonic() + self.p["wait_for_subscribers_s"]
+            while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \
+                    and time.monotonic() < end:
+                spin(0.05)
+            self._loop(stop, spin)
+        finally:
+            self.solver.close()
+            executor.remove_node(self.node)
+
+    def _loop(self, stop, spin):
+        import rclpy
+        self._next_tick_s = time.monotonic()
         while not stop.is_set() and rclpy.ok():
             spin(0.0)
-            if self.pending is not None and self.pending.control_step != self.step:
-                msg, self.pending = self.pending, None
-                previous = (self.solution, wall, self.torque_nm, self.step)
-                if self._apply(msg):
-                    self.watchdog.command_applied()
-                    self.actuation = "command"
-                    self._log(f"revolution {self.revolution}: applying control step {self.step}")
-                    self.solution, wall = self._solve_command(msg, previous)
-            elif self.pending is not None:
-                self.pending = None
-            act = self.watchdog.next(self.torque_nm, time.monotonic())
-            if act.torque_nm is not self.torque_nm:
-                self.torque_nm, self.actuation = act.torque_nm, act.note
-                self._log(f"revolution {self.revolution}: {act.note}: peak torque "
-                          f"{float(np.max(np.abs(act.torque_nm))):.3g} N m")
-                self.solution, wall = self._solve(self.torque_nm)
-            else:
-                self.actuation = act.note
-            self._publish(self.solution, wall)
-            self.timing.tick(self.p["idle_period_s"] if self._published >= self.p["idle_after_revolutions"] else None)
-            if self.revolution % 20 == 0:
-                self._log(f"revolution {self.revolution}, control step {self.step}")
-            self.revolution += 1
-            if self.p["max_revolutions"] and self.revolution >= self.p["max_revolutions"]:
-                self._flush()
-                break
-            self._published += 1
-            idle = self._published >= self.p["idle_after_revolutions"]
-            end = time.monotonic() + self.p["idle_period_s" if idle else "revolution_period_s"]
-            while not stop.is_set() and time.monotonic() < end and not (idle and self.pending is not None):
-                spin(max(0.0, min(0.05, end - time.monotonic())))
-        executor.remove_node(self.node)
+            self.failed = ""
+            self._collect()
+            if self.job is None:
+                self._start_next()
+            if self._due():
+                self._publish(self.solution, self.wall_s)
+                idle = self._published >= self.p["idle_after_revolutions"]
+                if self.pacer is not None:
+                    self.pacer.passed()
+                    self.timing.tick()
+                else:
+                    self.timing.tick(self.p["idle_period_s"] if idle else None)
+                if self.revolution % 20 == 0:
+                    self._log(f"revolution {self.revolution}, control step {self.step}")
+                self.revolution += 1
+                if self.p["max_revolutions"] and self.revolution >= self.p["max_revolutions"]:
+                    self._flush()
+                    break
+                self._published += 1
+                idle = self._published >= self.p["idle_after_revolutions"]
+                self._next_tick_s = time.monotonic() + self.p["idle_period_s" if idle else "revolution_period_s"]
+            spin(min(0.05, self._wait_s()))
 
 
 def main(argv=None) -> int:
