@@ -314,10 +314,12 @@ class RotorSimNode:
         revolution every revolution_period_s (idle_period_s once idle; at once for a new solution)."""
         if self.pacer is not None:
             return self.pacer.due()
+        if self._fresh:
+            return True
         if self.job is not None:
             return False
         idle = self._published >= self.p["idle_after_revolutions"]
-        return self._fresh or time.monotonic() >= self._next_tick_s or (idle and self.pending is not None)
+        return time.monotonic() >= self._next_tick_s or (idle and self.pending is not None)
 
     def _wait_s(self) -> float:
         if self.pacer is not None:
