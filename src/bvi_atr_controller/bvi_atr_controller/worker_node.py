@@ -21,6 +21,9 @@ PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = the rotor package's default case", None),
     ("plant", "rotor", "what a case evaluates: the rotor + acoustics plant, or the controller's synthetic one",
      ("rotor", "synthetic")),
+    # Choice: nice 10 by default, as the rotor's solver process: identification is background work, and
+    # the paced loop (rotor, acoustics, controller at nice 0) takes the cores first.
+    ("nice", 10, "scheduling-priority offset of this worker (higher = lower priority)", (0, 19)),
     ("command_key_file", "", "this run's key file (bvi_ros.command_auth; the launcher passes its own): only "
      "requests signed with it are served, and every answer is signed; empty = serve anyone, answers unsigned "
      "(a controller with a key refuses them)", None),
@@ -41,6 +44,8 @@ class WorkerNode:
         if not name.replace("_", "").isalnum():
             raise ParameterError(f"parameter 'worker_name' = {name!r}: letters, digits and '_' only")
         self.name = name
+        if self.p["nice"]:
+            os.nice(self.p["nice"])
         try:
             cfg = load_config(self.p["config_file"] or None, parse_overrides(self.p["config_overrides"]))
         except ConfigError as exc:

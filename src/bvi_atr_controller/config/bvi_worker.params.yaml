@@ -6,3 +6,4 @@
     config_overrides: ""
     case_file: ""
     plant: rotor
+    nice: 10                      # background work: the paced loop takes the cores first
