@@ -507,7 +507,9 @@ def print_summary(s: dict):
         rows.append((f"{name} ({t['level']})", f"rate {t['rate_hz']} Hz, jitter p50/p99 {t['period_jitter_p50_ms']} / "
                      f"{t['period_jitter_p99_ms']} ms, deadline misses {t['deadline_misses']}, compute p50/max "
                      f"{t['compute_p50_ms']} / {t['compute_max_ms']} ms, latency p50/p99 {t['latency_p50_ms']} / "
-                     f"{t['latency_p99_ms']} ms"))
+                     f"{t['latency_p99_ms']} ms"
+                     + (f", late revolutions {t['late_revolutions']} (worst {t['worst_lateness_ms']} ms)"
+                        if "late_revolutions" in t else "")))
     rows.append(("wall: total", _fmt_s(s["wall_s"])))
     width = max(len(r[0]) for r in rows)
     print("\n" + "=" * (width + 40))

@@ -82,9 +82,9 @@ def test_quick_demo_bag_read_back(demo):
 
 
 def test_quick_demo_timing_on_diagnostics(demo):
-    """Every node's timing reaches /diagnostics, the bag and the summary: the rotor's solves block its
-    revolution loop (each is a deadline miss: the loop is not real time yet), the acoustics and the
-    controller report compute and the wall latency of what they answer."""
+    """Every node's timing reaches /diagnostics, the bag and the summary: the rotor turns at real time (demo's
+    default pace 1) with its solves in the background, so its revolutions keep the period and few are late;
+    the acoustics and the controller report compute and the wall latency of what they answer."""
     from bvi_cli.recorder import read_bag
     last = {}
     for _, _, msg in read_bag(demo["bag"], topics=["/diagnostics"]):
@@ -96,8 +96,11 @@ def test_quick_demo_timing_on_diagnostics(demo):
     controller = last["bvi_atr_controller: timing"]
     s = json.loads((demo["bag"] / "summary.json").read_text())
     wall_ms = 1e3 * s["wall_s"]
-    # one blocking solve per command at least; a miss is a late period, so never more than the periods
-    assert s["control_steps"] <= rotor["deadline_misses"] <= rotor["ticks"] - 1
+    # paced: the revolution rate is the rotor's (2 pi / Omega = 57.6 ms), the solves did not stop the loop
+    # (a loop that solved in line misses one period per command), and the late revolutions are a small share
+    assert rotor["rate_hz"] == pytest.approx(109.12 / (2 * 3.141592653589793), rel=0.1), rotor
+    assert 0 <= rotor["late_revolutions"] <= 0.05 * rotor["ticks"], rotor
+    assert rotor["deadline_misses"] <= 0.05 * rotor["ticks"], rotor
     assert 0 < rotor["compute_max_ms"] < wall_ms and rotor["ticks"] >= 10
     assert 0 < acoustics["latency_p50_ms"] < wall_ms and 0 < acoustics["compute_p50_ms"] < wall_ms
     assert s["control_steps"] <= controller["ticks"] and 0 < controller["latency_p50_ms"] < wall_ms
