@@ -7,6 +7,7 @@ Every run has its own command key (bvi_ros.command_auth): the launcher writes it
 at the end; the controller signs each /atr/torque_command with it and the rotor applies only those.
 """
 import argparse
+import math
 import json
 import os
 import shutil
@@ -226,8 +227,11 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
                                                          "pace": float(args.pace),
                                                          "wait_for_subscribers": 2 if bag else 1}),
                                   env, on_line)
+    # Choice: with a paced rotor, a gap of two revolution periods in the harmonics is a missed deadline (the
+    # acoustics offers it, the controller requests it); as fast as possible (pace 0) there is no deadline
+    deadline_s = 2.0 * 2.0 * math.pi / plan["case"].rotor.omega_rad_s / args.pace if args.pace > 0 else 0.0
     if "acoustics" in nodes:
-        acoustic = {}
+        acoustic = {"harmonics_deadline_s": deadline_s}
         if plan["quick"]:
             acoustic.update(map_n_x=9, map_n_y=7)
         if args.noise_map_every:
@@ -238,6 +242,7 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
                                                                 acoustic), env, on_line)
     if "controller" in nodes:
         ctrl = {**common, **key, "config_overrides": ov_text, "settling_revolutions": args.settling,
+                "input_deadline_s": deadline_s,
                 "plant": args.plant,
                 "min_workers": 1, "use_cached_database": not args.no_cache}
         if args.max_steps:
@@ -468,6 +473,11 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     return out
 
 
+# the values every node's /diagnostics carries (bvi_ros.diagnostics.TimingStats); a node's own come after them
+STANDARD_TIMING = ("level", "rate_hz", "period_jitter_p50_ms", "period_jitter_p99_ms", "deadline_misses", "ticks",
+                   "compute_p50_ms", "compute_max_ms", "latency_p50_ms", "latency_p99_ms")
+
+
 def print_summary(s: dict):
     rows = [("outcome", f"{s['outcome']} {s['detail'][:80]}")]
     if "baseline_bvispl_db" in s:
@@ -508,8 +518,7 @@ def print_summary(s: dict):
                      f"{t['period_jitter_p99_ms']} ms, deadline misses {t['deadline_misses']}, compute p50/max "
                      f"{t['compute_p50_ms']} / {t['compute_max_ms']} ms, latency p50/p99 {t['latency_p50_ms']} / "
                      f"{t['latency_p99_ms']} ms"
-                     + (f", late revolutions {t['late_revolutions']} (worst {t['worst_lateness_ms']} ms)"
-                        if "late_revolutions" in t else "")))
+                     + "".join(f", {k.replace('_', ' ')} {v}" for k, v in t.items() if k not in STANDARD_TIMING)))
     rows.append(("wall: total", _fmt_s(s["wall_s"])))
     width = max(len(r[0]) for r in rows)
     print("\n" + "=" * (width + 40))

@@ -1,10 +1,18 @@
-"""bvi_acoustics node: /rotor/surface_pressure (+ latched /rotor/info) -> /acoustics/mic_signals,
-/acoustics/bpf_harmonics for every surface-pressure revolution received, /acoustics/noise_map every k.
+"""bvi_acoustics node: /rotor/surface_pressure, /rotor/blade_state (+ latched /rotor/info) ->
+/acoustics/mic_signals and /acoustics/bpf_harmonics for every revolution, /acoustics/noise_map every k.
+
+Every revolution is answered once: a /rotor/blade_state revolution from the surface it names
+(BladeState.surface_revolution, the solution in force), a /rotor/surface_pressure revolution from its own
+surface. An unchanged surface reuses the last microphone result (no recomputation), so a paced rotor's
+revolutions cost the publication only. The noise map is computed in its own process
+(bvi_ros.background), so a map never delays the microphones; while one is computing, the next due map
+waits for it.
 
     python -m bvi_acoustics.node --ros-args --params-file src/bvi_acoustics/config/bvi_acoustics.params.yaml
 A thin adapter over bvi_acoustics.evaluate (microphone_levels, plane_levels), the pipeline the
 controller's identification plant uses too.
 """
+import functools
 import hashlib
 import sys
 import time
@@ -16,6 +24,7 @@ from bvi_acoustics.evaluate import microphone_levels, plane_levels
 from bvi_acoustics.source import AcousticSource
 from bvi_ros.wire import fill, message_class, stamp, topic_qos
 from bvi_ros.runtime import declare, interruptible, node_main
+from bvi_ros.background import BackgroundProcess
 from bvi_ros.diagnostics import DiagnosticsPublisher, TimingStats, source_age_s
 
 PARAMETERS = [
@@ -28,7 +37,24 @@ PARAMETERS = [
     ("map_n_y", 0, "override the plane's n_y (0 = the file's)", (0, 401)),
     ("upsample", 0, "source-time samples per azimuth step for F1A (0 = the core's default)", (0, 64)),
     ("n_samples", 0, "reception samples per revolution (0 = n_tau); a multiple of n_blades", (0, 65536)),
+    ("harmonics_deadline_s", 0.0, "deadline QoS offered on /acoustics/bpf_harmonics (a longer gap between two "
+     "revolutions' harmonics is a missed deadline, counted on /diagnostics); 0 = none", (0.0, 3600.0)),
 ]
+
+
+KEEP_SURFACES = 4  # microphone results kept by surface revolution (a revolution names a recent surface)
+KEEP_WAITING_REVOLUTIONS = 200  # blade-state revolutions waiting for their surface, at most (oldest dropped)
+
+
+class PlaneMapper:
+    """The noise map of a surface on one plane, in the mapper process: kinematics, then F1A on the grid."""
+
+    def __init__(self, plane, upsample, n_samples):
+        self.plane, self.upsample, self.n_samples = plane, upsample, n_samples
+
+    def levels(self, source):
+        kin = f1a.source_kinematics(source, self.upsample)
+        return plane_levels(source, self.plane, kinematics=kin, upsample=self.upsample, n_samples=self.n_samples)[0]
 
 
 def _digest(msg) -> str:
@@ -51,24 +77,41 @@ class AcousticsNode:
             raise ParameterError(f"parameter 'observers_file'/'plane': {exc}") from None
         self.info = None
         self.plane = None
-        self._last = None  # (digest, control_step, results) to reuse identical revolutions
+        self._last = None  # (digest, (source, kinematics, mic)) to reuse an identical surface
+        self._by_surface = {}  # surface revolution -> (source, kinematics, mic), the last KEEP_SURFACES
+        self._answered = set()  # revolutions already published (bounded: the newest ones)
         self._last_map_step = self._last_map_rev = None
+        self.mapper = None  # BackgroundProcess of PlaneMapper, once /rotor/info gave the plane
+        self._map_wanted = None  # (revolution, control_step, t_sim, source) of the next map due
+        self._map_job = None
+        self._dropped = 0  # blade-state revolutions dropped unanswered (their surface never came)
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         self.pub_signals = self.node.create_publisher(T("MicrophoneSignals"), "/acoustics/mic_signals",
                                                       topic_qos("/acoustics/mic_signals"))
-        self.pub_harm = self.node.create_publisher(T("BpfHarmonics"), "/acoustics/bpf_harmonics",
-                                                   topic_qos("/acoustics/bpf_harmonics"))
+        from rclpy.event_handler import PublisherEventCallbacks
+        self.offered_deadline_misses = 0
+        self.pub_harm = self.node.create_publisher(
+            T("BpfHarmonics"), "/acoustics/bpf_harmonics",
+            topic_qos("/acoustics/bpf_harmonics", deadline_s=self.p["harmonics_deadline_s"]),
+            event_callbacks=PublisherEventCallbacks(deadline=self._on_deadline))
         self.pub_map = self.node.create_publisher(T("NoiseMap"), "/acoustics/noise_map",
                                                   topic_qos("/acoustics/noise_map"))
         self.node.create_subscription(T("RotorInfo"), "/rotor/info", self._on_info, topic_qos("/rotor/info"))
         self.node.create_subscription(T("SurfacePressure"), "/rotor/surface_pressure", self._on_surface,
                                       topic_qos("/rotor/surface_pressure"))
-        self.pending = []  # (message, DDS source timestamp ns)
-        # /diagnostics: compute per revolution, and wall latency from the rotor's publication of a surface to
-        # the publication of its harmonics (no deadline: it answers the revolutions that carry a surface)
+        self.node.create_subscription(T("BladeState"), "/rotor/blade_state", self._on_state,
+                                      topic_qos("/rotor/blade_state"))
+        self.pending = []  # (surface message, DDS source timestamp ns)
+        self.pending_states = []  # (revolution, control_step, surface_revolution, stamp, DDS source timestamp ns)
+        # /diagnostics: compute per new surface, and wall latency from the rotor's publication of a revolution
+        # (its blade state or surface) to the publication of its harmonics; ticks are answered revolutions
         self.timing = TimingStats()
-        self.diagnostics = DiagnosticsPublisher(self.node, self.timing)
+        self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=lambda: {
+            "harmonics_deadline_misses": float(self.offered_deadline_misses)})
         self.node.get_logger().info(f"microphones {self.mics.names}; waiting for /rotor/info")
+
+    def _on_deadline(self, info):
+        self.offered_deadline_misses = info.total_count
 
     def _on_info(self, msg):
         self.info = msg
@@ -83,6 +126,10 @@ class AcousticsNode:
 
     def _on_surface(self, msg, info):
         self.pending.append((msg, info["source_timestamp"]))  # processed in run(), outside the callback, in order
+
+    def _on_state(self, msg, info):
+        self.pending_states.append((msg.revolution, msg.control_step, msg.surface_revolution, msg.header.stamp,
+                                    info["source_timestamp"]))
 
     def _source(self, msg):
         info = self.info
@@ -101,62 +148,124 @@ class AcousticsNode:
     def _options(self, kinematics) -> dict:
         return dict(kinematics=kinematics, upsample=self.p["upsample"] or None, n_samples=self.p["n_samples"] or None)
 
-    def process(self, msg, source_ns=None):
-        t0 = time.perf_counter()
+    def _result(self, msg):
+        """(source, kinematics, mic) of a surface message: computed, or reused for an identical surface."""
         digest = _digest(msg)
         if self._last is not None and self._last[0] == digest:
-            source, kinematics, mic = self._last[1]
-        else:
-            source = self._source(msg)
-            kinematics = self._kinematics(source)
-            # z is the controller's: it reads the spectrum and picks its own harmonics (outputs.bpf_harmonics)
-            mic = microphone_levels(source, self.mics, z_harmonics=None, **self._options(kinematics))
-            self._last = (digest, (source, kinematics, mic))
-        signals, bvi, oa = mic.signals, mic.bvispl_db, mic.oaspl_db
+            return self._last[1], False
+        source = self._source(msg)
+        kinematics = self._kinematics(source)
+        # z is the controller's: it reads the spectrum and picks its own harmonics (outputs.bpf_harmonics)
+        mic = microphone_levels(source, self.mics, z_harmonics=None, **self._options(kinematics))
+        self._last = (digest, (source, kinematics, mic))
+        return self._last[1], True
+
+    def process(self, msg, source_ns=None):
+        """A surface revolution: its microphone result, kept for the revolutions that name it; published
+        unless that revolution was answered already."""
+        t0 = time.perf_counter()
+        result, computed = self._result(msg)
+        self._by_surface[msg.revolution] = result
+        for old in sorted(self._by_surface)[:-KEEP_SURFACES]:
+            del self._by_surface[old]
+        if computed:
+            self.timing.compute(time.perf_counter() - t0)
         t_sim = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self._answer(msg.revolution, msg.control_step, t_sim, result, source_ns)
+
+    def process_state(self, revolution, control_step, surface_revolution, stamp_msg, source_ns=None) -> bool:
+        """A blade-state revolution, from the surface it names; False while that surface has not come."""
+        result = self._by_surface.get(surface_revolution)
+        if result is None:
+            return False
+        self._answer(revolution, control_step, stamp_msg.sec + 1e-9 * stamp_msg.nanosec, result, source_ns)
+        return True
+
+    def _answer(self, revolution, control_step, t_sim, result, source_ns):
+        if revolution in self._answered:
+            return
+        self._answered.add(revolution)
+        if len(self._answered) > 4 * KEEP_WAITING_REVOLUTIONS:
+            self._answered = {r for r in self._answered if r > revolution - KEEP_WAITING_REVOLUTIONS}
+        source, kinematics, mic = result
+        signals, bvi, oa = mic.signals, mic.bvispl_db, mic.oaspl_db
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
-        common = dict(revolution=msg.revolution, control_step=msg.control_step, names=self.mics.names)
+        common = dict(revolution=revolution, control_step=control_step, names=self.mics.names)
         self.pub_signals.publish(stamp(fill(T("MicrophoneSignals")(), signals, position_m=self.mics.position_m,
                                             n_samples=signals.t_s.size, **common), t_sim))
         self.pub_harm.publish(stamp(fill(T("BpfHarmonics")(), harmonics=mic.harmonics, spl_db=mic.spl_db,
                                          bvispl_db=bvi, oaspl_db=oa, bpf_hz=source.bpf_hz,
                                          max_resolved_harmonic=signals.max_resolved_harmonic, **common), t_sim))
-        mic_s = time.perf_counter() - t0
         self.timing.tick()
-        self.timing.compute(mic_s)
         if source_ns:
             self.timing.latency(source_age_s(source_ns))
-        new_step = msg.control_step != self._last_map_step
-        due = self._last_map_rev is None or msg.revolution >= self._last_map_rev + self.p["noise_map_every"]
+        new_step = control_step != self._last_map_step
+        due = self._last_map_rev is None or revolution >= self._last_map_rev + self.p["noise_map_every"]
         if due or (self.p["noise_map_on_new_command"] and new_step):
-            self._publish_map(msg, source, kinematics, t_sim)
-        self.node.get_logger().info(
-            f"revolution {msg.revolution} (control step {msg.control_step}): BVISPL {bvi[0]:.2f} dB, "
-            f"OASPL {oa[0]:.2f} dB at {self.mics.names[0]}; mics {mic_s:.2f} s, total "
-            f"{time.perf_counter() - t0:.2f} s")
+            self._map_wanted = (revolution, control_step, t_sim, source)
+            self._last_map_step, self._last_map_rev = control_step, revolution
+        if revolution % 20 == 0 or new_step:
+            self.node.get_logger().info(f"revolution {revolution} (control step {control_step}): BVISPL "
+                                        f"{bvi[0]:.2f} dB, OASPL {oa[0]:.2f} dB at {self.mics.names[0]}")
 
-    def _publish_map(self, msg, source, kinematics, t_sim):
-        nmap, _ = plane_levels(source, self.plane, **self._options(kinematics))
-        self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), nmap, revolution=msg.revolution,
-                                        control_step=msg.control_step), t_sim))
-        self._last_map_step, self._last_map_rev = msg.control_step, msg.revolution
+    def _map(self):
+        """Start the wanted map when the mapper is free; publish a finished one."""
+        if self.mapper is None:
+            if self._map_wanted is None or self.plane is None:
+                return
+            self.mapper = BackgroundProcess(functools.partial(PlaneMapper, self.plane, self.p["upsample"] or None,
+                                                              self.p["n_samples"] or None), nice=0)
+        if self._map_job is not None:
+            out = self.mapper.poll()
+            if out is None:
+                return
+            revolution, control_step, t_sim = self._map_job
+            self._map_job = None
+            if not out.ok:
+                self.node.get_logger().error(f"noise map of revolution {revolution}: {out.error}")
+            else:
+                self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), out.value,
+                                                revolution=revolution, control_step=control_step), t_sim))
+                self.node.get_logger().info(f"noise map of revolution {revolution} (control step {control_step}): "
+                                            f"{out.wall_s:.2f} s")
+        if self._map_wanted is not None and self._map_job is None:
+            revolution, control_step, t_sim, source = self._map_wanted
+            self._map_wanted = None
+            self._map_job = (revolution, control_step, t_sim)
+            self.mapper.submit(revolution, "levels", source)
+
+    def _drain(self, stop):
+        """Every surface that arrived, then every revolution whose surface is there, in order."""
+        msgs, self.pending = self.pending, []
+        for msg, source_ns in msgs:
+            if stop.is_set():
+                return
+            with interruptible():
+                self.process(msg, source_ns)
+        waiting = [item for item in self.pending_states if not self.process_state(*item)]
+        if len(waiting) > KEEP_WAITING_REVOLUTIONS:  # their surfaces are not coming (a rotor without surface)
+            if not self._dropped:
+                self.node.get_logger().warning(f"revolution {waiting[0][0]}: its surface (revolution {waiting[0][2]}) "
+                                               "has not come; revolutions without a surface are not answered")
+            self._dropped += len(waiting) - KEEP_WAITING_REVOLUTIONS
+            waiting = waiting[-KEEP_WAITING_REVOLUTIONS:]
+        self.pending_states = waiting
 
     def run(self, stop):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-            if self.pending and self.info is not None:
-                # every revolution that arrived, in order (identical ones reuse the last result)
-                msgs, self.pending = self.pending, []
-                for msg, source_ns in msgs:
-                    if stop.is_set():
-                        break
-                    with interruptible():
-                        self.process(msg, source_ns)
-        executor.remove_node(self.node)
+        try:
+            while not stop.is_set() and rclpy.ok():
+                executor.spin_once(timeout_sec=0.01 if self._map_job else 0.05)
+                if (self.pending or self.pending_states) and self.info is not None:
+                    self._drain(stop)
+                self._map()
+        finally:
+            if self.mapper is not None:
+                self.mapper.close()
+            executor.remove_node(self.node)
 
 
 def main(argv=None) -> int:

@@ -1,8 +1,9 @@
 """The closed loop's schedule around Controller.step (paper Sec. 3.3 step ii): which revolution is a
 measurement, when the loop has finished, when it faults. The controller node only wires it to topics.
 
-- A measurement is the first revolution that has settled under the command in force: its control step
-  is the one in force and at least `settling_revolutions` revolutions of it came before.
+- A measurement is taken once the command in force has settled: at least `settling_revolutions`
+  revolutions of it came before; it is the energy average of the harmonics of the next
+  `average_revolutions` revolutions (1: the first settled revolution alone, the paper's measurement).
 - Each measurement gives one Eq. (6) step, whose command is sent; the step that converges, or the last
   one allowed (max_steps), is measured once more under its own command (FINISHED), so the result is the
   settled rotor under the final command. The last allowed step commands the best measured point, not an
@@ -47,9 +48,13 @@ class LoopEvent:
 
 class ClosedLoop:
     def __init__(self, controller, z_harmonics, settling_revolutions: int, max_steps: int,
-                 max_rejections: int = MAX_REJECTIONS):
+                 max_rejections: int = MAX_REJECTIONS, average_revolutions: int = 1):
         self.controller, self.z_harmonics = controller, tuple(z_harmonics)
         self.settling_revolutions, self.max_steps, self.max_rejections = settling_revolutions, max_steps, max_rejections
+        if average_revolutions < 1:
+            raise ValueError(f"average_revolutions {average_revolutions}: must be >= 1")
+        self.average_revolutions = int(average_revolutions)
+        self._settled = []  # settled revolutions of the command in force, averaged once there are enough
         self.in_force = 0  # control step of the command in force (0: no command, the baseline)
         self.first_revolution = None  # first revolution seen under the command in force
         self.final_pending = False  # the last command was sent: its measurement ends the loop
@@ -58,15 +63,25 @@ class ClosedLoop:
         self.rejections = 0
 
     def settled(self, revolutions):
-        """(z, revolution) of the first settled measurement among `revolutions` (in arrival order), else
-        (None, None); revolutions after it are not looked at (the next command changes what is settled)."""
+        """(z, revolution) of the first complete settled measurement among `revolutions` (in arrival order),
+        else (None, None); revolutions after it are not looked at (the next command changes what is
+        settled). z: SPL of the energy-averaged harmonics (Bendat & Piersol, averaging of mean-square
+        spectra) of `average_revolutions` settled revolutions; `revolution` is the last of them."""
         for rev in revolutions:
             if rev.control_step != self.in_force:
                 continue
             if self.first_revolution is None:
                 self.first_revolution = rev.revolution
-            if rev.revolution >= self.first_revolution + self.settling_revolutions:
-                return controller_outputs(rev.spl_db, rev.harmonics, self.z_harmonics), rev
+            if rev.revolution < self.first_revolution + self.settling_revolutions:
+                continue
+            if self._settled and rev.revolution <= self._settled[-1].revolution:
+                continue  # a revolution seen already
+            self._settled.append(rev)
+            if len(self._settled) == self.average_revolutions:
+                spl = np.stack([r.spl_db for r in self._settled])
+                mean_db = 10.0 * np.log10(np.mean(10.0 ** (spl / 10.0), axis=0))
+                self._settled = []
+                return controller_outputs(mean_db, rev.harmonics, self.z_harmonics), rev
         return None, None
 
     def on_measurement(self, z, rev: Revolution) -> list:
@@ -95,6 +110,6 @@ class ClosedLoop:
             return events
         self.rejections = 0
         events[0].command = True
-        self.in_force, self.first_revolution = result.control_step, None
+        self.in_force, self.first_revolution, self._settled = result.control_step, None, []
         self.final_pending = done
         return events

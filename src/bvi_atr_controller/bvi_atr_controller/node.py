@@ -26,6 +26,11 @@ PARAMETERS = [
     ("case_file", "", "rotor case YAML (must be the simulator's); empty = the default case", None),
     ("plant", "rotor", "plant of the identification database and the inverse", ("rotor", "synthetic")),
     ("settling_revolutions", 1, "revolutions to wait under a new command before measuring z", (0, 1000)),
+    ("average_revolutions", 1, "settled revolutions whose harmonics are energy-averaged into one measurement z "
+     "(1 = the first settled revolution, the paper's)", (1, 1000)),
+    ("input_deadline_s", 0.0, "deadline QoS on /acoustics/bpf_harmonics: a gap longer than this between two "
+     "revolutions' harmonics is a missed deadline, counted on /diagnostics (the acoustics must offer one at "
+     "least as short: bvi_acoustics' harmonics_deadline_s); 0 = none", (0.0, 3600.0)),
     ("max_steps", 0, "control step limit (0 = the controller config's max_steps)", (0, 10000)),
     ("database", "", "database path stem; empty = <cache_dir>/identification/<key of every input>", None),
     # Choice: relative to the working directory, as ROS resolves relative paths; the launcher runs every
@@ -75,9 +80,12 @@ class ControllerNode:
                                                   topic_qos("/atr/torque_command"))
         self.pub_status = self.node.create_publisher(T("ControlStatus"), "/atr/status", topic_qos("/atr/status"))
         from rclpy.event_handler import SubscriptionEventCallbacks
+        self.input_deadline_misses = 0
         self.node.create_subscription(T("BpfHarmonics"), "/acoustics/bpf_harmonics", self._on_harmonics,
-                                      topic_qos("/acoustics/bpf_harmonics"), event_callbacks=SubscriptionEventCallbacks(
-                                          liveliness=self._on_acoustics_writers))
+                                      topic_qos("/acoustics/bpf_harmonics", deadline_s=self.p["input_deadline_s"]),
+                                      event_callbacks=SubscriptionEventCallbacks(
+                                          liveliness=self._on_acoustics_writers, deadline=self._on_deadline,
+                                          incompatible_qos=self._on_incompatible))
         self.acoustics_alive = 0
         self.last_state = ControlState.IDENTIFYING
         self.database = ""  # stem of the identification database, in every status once known
@@ -90,10 +98,20 @@ class ControllerNode:
         self.exit_code = 0
         # /diagnostics: compute per control step, wall latency from the harmonics' publication to the command
         self.timing = TimingStats()
-        self.diagnostics = DiagnosticsPublisher(self.node, self.timing)
+        self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=lambda: {
+            "input_deadline_misses": float(self.input_deadline_misses)})
 
     def _on_info(self, msg):
         self.info = msg
+
+    def _on_deadline(self, info):
+        self.input_deadline_misses = info.total_count
+
+    def _on_incompatible(self, info):
+        self.node.get_logger().error(
+            f"/acoustics/bpf_harmonics: a writer's QoS is incompatible with this reader's (policy {info.last_policy_kind}): "
+            f"with input_deadline_s {self.p['input_deadline_s']:g} the acoustics must offer a deadline at most as long "
+            "(its harmonics_deadline_s; `bvi.py demo` / `run` set both from --pace)")
 
     def _on_harmonics(self, msg, info):
         self.measurements.append((msg, info["source_timestamp"]))
@@ -228,7 +246,7 @@ class ControllerNode:
         try:
             self.controller = self._identify(spin, stop)
             self.loop = ClosedLoop(self.controller, self.cfg.z_harmonics, self.p["settling_revolutions"],
-                                   self.max_steps)
+                                   self.max_steps, average_revolutions=self.p["average_revolutions"])
         except Exception as exc:  # the message names the failed case / worker / file
             if not stop.is_set():
                 self._status(ControlState.FAULT, f"identification failed: {exc}")

@@ -25,3 +25,4 @@ float64 solve_wall_s
 float64[] torque_nm              # [2 x N_psi] actuator torques in force (N m; zeros before the first command)
 uint32 rejected_commands       # /atr/torque_command messages dropped so far: authentication or the rotor's envelope
 string actuation               # why torque_nm is what it is: "command" (the last accepted command, or none yet), "ramp k/N: controller lost", "zero: controller lost" (bvi_rotor_sim.watchdog)
+uint32 surface_revolution      # the /rotor/surface_pressure revolution that carried the surface of the solution in force (its first revolution)

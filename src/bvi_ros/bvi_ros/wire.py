@@ -145,9 +145,14 @@ LIVELINESS_LEASE_S = 5.0
 WATCHED_TOPICS = ("/atr/torque_command", "/acoustics/bpf_harmonics")
 
 
-def topic_qos(topic: str):
-    """The contract's QoS of a topic (its kind), with liveliness on WATCHED_TOPICS."""
+def topic_qos(topic: str, deadline_s: float = 0.0):
+    """The contract's QoS of a topic (its kind), with liveliness on WATCHED_TOPICS. deadline_s > 0: deadline
+    QoS (a writer offers at most this gap between messages, a reader requests it; DDS matches a reader only
+    with writers that offer a deadline no longer than its own, and reports each missed one)."""
     profile = qos(TOPICS[topic][1])
+    if deadline_s and deadline_s > 0.0:
+        from rclpy.duration import Duration
+        profile.deadline = Duration(nanoseconds=int(round(deadline_s * 1e9)))
     if topic in WATCHED_TOPICS:
         from rclpy.duration import Duration
         from rclpy.qos import LivelinessPolicy

@@ -150,6 +150,7 @@ class RotorSimNode:
         self.failed = ""  # why the last collected solve was not adopted
         self.wall_s = 0.0  # solve wall time of the solution in force
         self._ramp_note = ""
+        self._surface_revolution = 0  # revolution of the first surface message of the solution in force
         self._fresh = False
         self._published = 0
         self.revolution = 0
@@ -294,15 +295,19 @@ class RotorSimNode:
                      n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s,
                      rejected_commands=self.rejected_commands, actuation=self.actuation,
                      torque_nm=np.zeros((2, self.case.discretisation.n_azimuth)) if self.torque_nm is None else self.torque_nm)
-        self.pub_state.publish(stamp(state, t_sim))
         surface = getattr(solution, "surface", None)
         fresh = self._fresh
         self._fresh = False
+        if fresh:
+            self._surface_revolution = self.revolution
+        state.surface_revolution = self._surface_revolution
+        # the surface first: a subscriber that pairs each revolution with its surface finds it there
         due = fresh or self.revolution % self.p["surface_every"] == 0
         if surface is not None and self.p["publish_surface"] and due:
             msg = fill(T("SurfacePressure")(), surface, revolution=self.revolution, control_step=self.step,
                        n_azimuth=surface.n_azimuth)
             self.pub_surface.publish(stamp(msg, t_sim))
+        self.pub_state.publish(stamp(state, t_sim))
         clock = message_class(CLOCK_TOPIC[1])()
         sec = int(t_sim)
         clock.clock.sec, clock.clock.nanosec = sec, int((t_sim - sec) * 1e9)
