@@ -90,3 +90,29 @@ def test_a_revolution_of_another_command_is_not_a_measurement():
     assert loop.settled([_revolution(3, 10, z0), _revolution(3, 11, z0)]) == (None, None)
     z, r = loop.settled([_revolution(0, 12, z0), _revolution(0, 13, z0 + 1.0), _revolution(0, 14, z0 + 2.0)])
     assert r.revolution == 13 and np.allclose(z, z0 + 1.0)
+
+
+def test_measurement_is_the_energy_average_of_the_settled_revolutions():
+    """average_revolutions 3 after 2 settling revolutions: the revolutions 2, 3, 4 under the command in force
+    make z, as 10 log10 of the mean of 10^(L/10) (the mean square pressure), not the mean of the dB."""
+    z0, t = _plant(2)
+    ctrl = Controller(t, np.eye(12), 1e4 * np.eye(8), limits=SafetyLimits(max_twist_rad=np.inf))
+    loop = ClosedLoop(ctrl, Z_HARMONICS, settling_revolutions=2, max_steps=30, average_revolutions=3)
+    levels = {0: z0 + 7.0, 1: z0 - 7.0, 2: z0, 3: z0 + 3.0, 4: z0 - 6.0, 5: z0 + 20.0}
+    got = None
+    for rev in range(6):
+        z, r = loop.settled([_revolution(0, rev, levels[rev])])
+        if z is not None:
+            got = (z, r.revolution)
+            break
+    assert got is not None and got[1] == 4
+    want = 10 * np.log10((10 ** (z0 / 10) + 10 ** ((z0 + 3) / 10) + 10 ** ((z0 - 6) / 10)) / 3)
+    np.testing.assert_allclose(got[0], want, rtol=1e-12)
+    assert np.all(np.abs(got[0] - (z0 - 1.0)) > 0.1)  # the arithmetic mean of the dB is not what it takes
+    # a revolution delivered twice counts once, and a new command starts a new average
+    loop2 = ClosedLoop(ctrl, Z_HARMONICS, settling_revolutions=0, max_steps=30, average_revolutions=2)
+    assert loop2.settled([_revolution(0, 7, z0), _revolution(0, 7, z0 + 10.0)]) == (None, None)
+    z, r = loop2.settled([_revolution(0, 8, z0)])
+    np.testing.assert_allclose(z, z0, rtol=1e-12)
+    with pytest.raises(ValueError):
+        ClosedLoop(ctrl, Z_HARMONICS, settling_revolutions=0, max_steps=3, average_revolutions=0)

@@ -2,7 +2,11 @@
 /rotor/surface_pressure built by bvi_acoustics.synthetic (a paneled HART II-like blade with a prescribed
 pressure, NOT a flow solution), with the revolution, control step and stamp of that revolution.
 Lets the node layer run rotor -> acoustics -> controller -> rotor when the rotor solves with a
-wake model that gives no surface pressure (uniform inflow)."""
+wake model that gives no surface pressure (uniform inflow).
+
+    python surface_stand_in.py [first-only]   first-only: a surface only for the first revolution of each
+                                              solution (BladeState.surface_revolution), as the BEM rotor's
+"""
 import sys
 import time
 
@@ -20,8 +24,11 @@ def main():
     pub = node.create_publisher(message_class("bvi_msgs/msg/SurfacePressure"), "/rotor/surface_pressure",
                                 topic_qos("/rotor/surface_pressure"))
     cache = {}
+    first_only = sys.argv[1:] == ["first-only"]
 
     def on_state(msg):
+        if first_only and msg.revolution != msg.surface_revolution:
+            return
         n = msg.n_azimuth
         if n not in cache:
             cache[n] = synthetic_source(n_azimuth=n, n_chordwise=16, n_spanwise=8)
