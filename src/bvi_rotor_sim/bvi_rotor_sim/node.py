@@ -51,7 +51,10 @@ PARAMETERS = [
     ("wait_for_subscribers", 0, "before revolution 0, wait for this many /rotor/blade_state subscribers "
      "(e.g. the recorder)", (0, 1000)),
     ("wait_for_subscribers_s", 30.0, "at most this long (s)", (0.0, 3600.0)),
-    ("surface_every", 10, "surface pressure on the first revolution of each new solution and every k-th one",
+    # Choice: 200 (11.5 s at real time): the acoustics answers every revolution from the surface in force
+    # (BladeState.surface_revolution), so repeats only serve late subscribers; at 10 a paced default rotor
+    # wrote 9 MB/s of identical surfaces and 7 % of its revolutions were late (measured, 2026-12-17).
+    ("surface_every", 200, "surface pressure on the first revolution of each new solution and every k-th one",
      (1, 1_000_000)),
     # Choice: once a solution has been published this many times, tick every idle_period_s: while the
     # controller identifies (32 min at the paper's resolution, measured) 20 identical revolutions a second would

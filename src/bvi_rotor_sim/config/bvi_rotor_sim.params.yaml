@@ -10,7 +10,7 @@ bvi_rotor_sim:
     publish_surface: true
     wait_for_subscribers: 0       # before revolution 0, wait for this many /rotor/blade_state subscribers
     wait_for_subscribers_s: 30.0
-    surface_every: 10             # surface pressure on the first revolution of a new solution and every k-th
+    surface_every: 200            # surface pressure on the first revolution of a new solution and every k-th
     idle_after_revolutions: 100   # pace 0: revolutions of one solution at revolution_period_s, then ...
     idle_period_s: 5.0            # ... one tick every idle_period_s until the next command (bounds the bag)
     solver_nice: 10               # the solver process's priority offset: the paced loop comes first
