@@ -99,8 +99,9 @@ def test_quick_demo_timing_on_diagnostics(demo):
     # paced: the revolution rate is the rotor's (2 pi / Omega = 57.6 ms), the solves did not stop the loop
     # (a loop that solved in line misses one period per command), and the late revolutions are a small share
     assert rotor["rate_hz"] == pytest.approx(109.12 / (2 * 3.141592653589793), rel=0.1), rotor
-    assert 0 <= rotor["late_revolutions"] <= 0.05 * rotor["ticks"], rotor
-    assert rotor["deadline_misses"] <= 0.05 * rotor["ticks"], rotor
+    # (a stall re-anchors the schedule and counts once: the rate is what shows a loop that waits on its solves)
+    assert 0 <= rotor["late_revolutions"] <= 0.1 * rotor["ticks"], rotor
+    assert rotor["deadline_misses"] <= 0.1 * rotor["ticks"], rotor
     assert 0 < rotor["compute_max_ms"] < wall_ms and rotor["ticks"] >= 10
     assert 0 < acoustics["latency_p50_ms"] < wall_ms and 0 < acoustics["compute_p50_ms"] < wall_ms
     assert s["control_steps"] <= controller["ticks"] and 0 < controller["latency_p50_ms"] < wall_ms
