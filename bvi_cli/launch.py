@@ -222,10 +222,10 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
             children[f"worker {name}"] = Child(f"worker {name}", argv + ["-r", f"__node:=bvi_worker_{name}"],
                                                env, on_line)
     if "rotor" in nodes:
+        readers = 1 + (bag is not None) + ("acoustics" in nodes)  # of /rotor/blade_state: monitor, recorder, acoustics
         children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
                                                         {**common, **key, "model": args.model, "inflow": args.inflow,
-                                                         "pace": float(args.pace),
-                                                         "wait_for_subscribers": 2 if bag else 1}),
+                                                         "pace": float(args.pace), "wait_for_subscribers": readers}),
                                   env, on_line)
     # Choice: with a paced rotor, a gap of two revolution periods in the harmonics is a missed deadline (the
     # acoustics offers it, the controller requests it); as fast as possible (pace 0) there is no deadline

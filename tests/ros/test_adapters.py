@@ -39,13 +39,13 @@ def bag(tmp_path_factory, request):
         # the stand-in's surface pressure reaches the recorder and the acoustics node, and the acoustics
         # outputs reach the recorder, from revolution 0 on: their endpoints are discovered before the rotor
         # starts
-        ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 2),
+        ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
                                          "/acoustics/bpf_harmonics": (1, 1), "/acoustics/mic_signals": (1, 1),
                                          "/acoustics/noise_map": (1, 1)}, 60)
         assert ok, probe
         rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
                        "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
-                       "-p", "wait_for_subscribers:=2"],
+                       "-p", "wait_for_subscribers:=3"],
                       env, tmp / "rotor.log")
         procs.append(rotor)
         rotor.wait(timeout=300)
@@ -175,12 +175,12 @@ def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path):
         procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
                             "-p", "map_n_y:=4", "-p", "noise_map_every:=1000"], env, tmp_path / "acoustics.log"))
         assert wait_for_line(tmp_path / "acoustics.log", "waiting for /rotor/info", 60)
-        ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 2),
+        ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
                                          "/acoustics/bpf_harmonics": (1, 1)}, 60)
         assert ok, probe
         rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
                        "-p", "inflow:=uniform", "-p", "max_revolutions:=8", "-p", "revolution_period_s:=0.2",
-                       "-p", "wait_for_subscribers:=2"], env, tmp_path / "rotor.log")
+                       "-p", "wait_for_subscribers:=3"], env, tmp_path / "rotor.log")
         procs.append(rotor)
         rotor.wait(timeout=300)
         assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()

@@ -123,12 +123,12 @@ def test_acoustics_node_on_the_second_host(tmp_path, ros_env, two_hosts):
         assert wait_for_line(tmp_path / "acoustics.log", "waiting for /rotor/info", 90), \
             (tmp_path / "acoustics.log").read_text()
         # the host-2 acoustics node subscribes to host 1's surface pressure before the rotor starts
-        ok, seen = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/acoustics/bpf_harmonics": (1, 1)}, 90,
-                                  prefix=_on(h1, []))
+        ok, seen = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
+                                        "/acoustics/bpf_harmonics": (1, 1)}, 90, prefix=_on(h1, []))
         assert ok, seen
         rotor = start(_on(h1, [sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
                                "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
-                               "-p", "wait_for_subscribers:=2"]), env, tmp_path / "rotor.log")
+                               "-p", "wait_for_subscribers:=3"]), env, tmp_path / "rotor.log")
         procs.append(rotor)
         rotor.wait(timeout=300)
         assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
