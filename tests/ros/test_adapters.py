@@ -160,7 +160,8 @@ def test_rotor_node_idles_after_publishing_a_solution_enough_times(tmp_path):
 def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path):
     """A surface only on the first revolution of the solution (as the BEM rotor sends it at most every
     surface_every): the acoustics still publishes harmonics and signals for every revolution, once each, from
-    that surface (BladeState.surface_revolution names it), all equal to the first."""
+    that surface (BladeState.surface_revolution names it), all equal to the first; the noise map is computed
+once and published again for the unchanged surface."""
     import os
     from bvi_cli.recorder import read_bag
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
@@ -173,7 +174,7 @@ def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path):
         procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "first-only"], env,
                            tmp_path / "stand.log"))
         procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
-                            "-p", "map_n_y:=4", "-p", "noise_map_every:=1000"], env, tmp_path / "acoustics.log"))
+                            "-p", "map_n_y:=4", "-p", "noise_map_every:=2"], env, tmp_path / "acoustics.log"))
         assert wait_for_line(tmp_path / "acoustics.log", "waiting for /rotor/info", 60)
         ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
                                          "/acoustics/bpf_harmonics": (1, 1)}, 60)
@@ -185,7 +186,7 @@ def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path):
         rotor.wait(timeout=300)
         assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
         ok, counts = wait_for_bag_counts(bag, {"/rotor/blade_state": 8, "/acoustics/bpf_harmonics": 8,
-                                               "/acoustics/mic_signals": 8}, 120)
+                                               "/acoustics/mic_signals": 8, "/acoustics/noise_map": 4}, 120)
     finally:
         for p in reversed(procs):
             stop(p)
@@ -197,6 +198,12 @@ def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path):
     assert sorted(m.revolution for m in harm) == list(range(8))  # every revolution, each once
     for m in harm[1:]:
         np.testing.assert_array_equal(m.spl_db, harm[0].spl_db)
+    # a map every 2 revolutions, computed once: the surface did not change
+    maps = [m for _, _, m in read_bag(bag, {"/acoustics/noise_map"})]
+    assert sorted(m.revolution for m in maps) == [0, 2, 4, 6]
+    for m in maps[1:]:
+        np.testing.assert_array_equal(m.bvispl_db, maps[0].bvispl_db)
+    assert (tmp_path / "acoustics.log").read_text().count("noise map of revolution") == 1
     period = 2 * np.pi / 109.12
     assert sorted(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in harm) == \
         pytest.approx([k * period for k in range(8)], abs=1e-8)  # each revolution's own simulated time

@@ -5,8 +5,8 @@ Every revolution is answered once: a /rotor/blade_state revolution from the surf
 (BladeState.surface_revolution, the solution in force), a /rotor/surface_pressure revolution from its own
 surface. An unchanged surface reuses the last microphone result (no recomputation), so a paced rotor's
 revolutions cost the publication only. The noise map is computed in its own process
-(bvi_ros.background), so a map never delays the microphones; while one is computing, the next due map
-waits for it.
+(bvi_ros.background, nice 5: below the microphones), so a map never delays the microphones; while one is
+computing, the next due map waits for it; a map due on an unchanged surface is the last one again.
 
     python -m bvi_acoustics.node --ros-args --params-file src/bvi_acoustics/config/bvi_acoustics.params.yaml
 A thin adapter over bvi_acoustics.evaluate (microphone_levels, plane_levels), the pipeline the
@@ -84,6 +84,8 @@ class AcousticsNode:
         self.mapper = None  # BackgroundProcess of PlaneMapper, once /rotor/info gave the plane
         self._map_wanted = None  # (revolution, control_step, t_sim, source) of the next map due
         self._map_job = None
+        self._last_map = None  # (source, NoiseMap) of the last map computed: an unchanged surface reuses it
+        self._map_waiters = []  # (revolution, control_step, t_sim) due on the surface of the map in flight
         self._dropped = 0  # blade-state revolutions dropped unanswered (their surface never came)
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         self.pub_signals = self.node.create_publisher(T("MicrophoneSignals"), "/acoustics/mic_signals",
@@ -202,8 +204,14 @@ class AcousticsNode:
         new_step = control_step != self._last_map_step
         due = self._last_map_rev is None or revolution >= self._last_map_rev + self.p["noise_map_every"]
         if due or (self.p["noise_map_on_new_command"] and new_step):
-            self._map_wanted = (revolution, control_step, t_sim, source)
             self._last_map_step, self._last_map_rev = control_step, revolution
+            if self._last_map is not None and self._last_map[0] is source:  # unchanged surface: the same map
+                self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), self._last_map[1],
+                                                revolution=revolution, control_step=control_step), t_sim))
+            elif self._map_job is not None and self._map_job[3] is source:  # that map is on its way: its copy
+                self._map_waiters.append((revolution, control_step, t_sim))
+            else:
+                self._map_wanted = (revolution, control_step, t_sim, source)
         if revolution % 20 == 0 or new_step:
             self.node.get_logger().info(f"revolution {revolution} (control step {control_step}): BVISPL "
                                         f"{bvi[0]:.2f} dB, OASPL {oa[0]:.2f} dB at {self.mics.names[0]}")
@@ -214,24 +222,27 @@ class AcousticsNode:
             if self._map_wanted is None or self.plane is None:
                 return
             self.mapper = BackgroundProcess(functools.partial(PlaneMapper, self.plane, self.p["upsample"] or None,
-                                                              self.p["n_samples"] or None), nice=0)
+                                                              self.p["n_samples"] or None), nice=5)
         if self._map_job is not None:
             out = self.mapper.poll()
             if out is None:
                 return
-            revolution, control_step, t_sim = self._map_job
+            revolution, control_step, t_sim, source = self._map_job
             self._map_job = None
             if not out.ok:
                 self.node.get_logger().error(f"noise map of revolution {revolution}: {out.error}")
             else:
-                self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), out.value,
-                                                revolution=revolution, control_step=control_step), t_sim))
+                self._last_map = (source, out.value)
+                for rev, step, t in [(revolution, control_step, t_sim)] + self._map_waiters:
+                    self.pub_map.publish(stamp(fill(message_class("bvi_msgs/msg/NoiseMap")(), out.value,
+                                                    revolution=rev, control_step=step), t))
                 self.node.get_logger().info(f"noise map of revolution {revolution} (control step {control_step}): "
                                             f"{out.wall_s:.2f} s")
+            self._map_waiters = []
         if self._map_wanted is not None and self._map_job is None:
             revolution, control_step, t_sim, source = self._map_wanted
             self._map_wanted = None
-            self._map_job = (revolution, control_step, t_sim)
+            self._map_job = (revolution, control_step, t_sim, source)
             self.mapper.submit(revolution, "levels", source)
 
     def _drain(self, stop):
