@@ -4,11 +4,11 @@ pressure, NOT a flow solution), with the revolution, control step and stamp of t
 Lets the node layer run rotor -> acoustics -> controller -> rotor when the rotor solves with a
 wake model that gives no surface pressure (uniform inflow).
 
-    python surface_stand_in.py [first-only]   first-only: a surface only for the first revolution of each
-                                              solution (BladeState.surface_revolution), as the BEM rotor's
+    python surface_stand_in.py [first-only [K]]   first-only: a surface only for the first revolution of each
+                                                  solution (BladeState.surface_revolution) and every K-th
+                                                  revolution (default: never), as the BEM rotor sends them
 """
 import sys
-import time
 
 import rclpy
 
@@ -24,10 +24,12 @@ def main():
     pub = node.create_publisher(message_class("bvi_msgs/msg/SurfacePressure"), "/rotor/surface_pressure",
                                 topic_qos("/rotor/surface_pressure"))
     cache = {}
-    first_only = sys.argv[1:] == ["first-only"]
+    first_only = sys.argv[1:2] == ["first-only"]
+    every = int(sys.argv[2]) if len(sys.argv) > 2 else 0
 
     def on_state(msg):
-        if first_only and msg.revolution != msg.surface_revolution:
+        repeat = every and msg.revolution % every == 0
+        if first_only and msg.revolution != msg.surface_revolution and not repeat:
             return
         n = msg.n_azimuth
         if n not in cache:

@@ -157,7 +157,10 @@ def test_rotor_node_idles_after_publishing_a_solution_enough_times(tmp_path):
     assert np.diff(written_s).min() >= idle_s - 0.01, np.diff(written_s)
 
 
-def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path):
+@pytest.mark.parametrize("every", [0, pytest.param(3, marks=pytest.mark.xfail(strict=True, reason=(
+    "open defect: blade states queued while the acoustics computes its first surface are taken one per "
+    "wake-up when surfaces arrive between them, and some revolutions go unanswered (measured 2026-12-18)")))])
+def test_acoustics_answers_every_revolution_from_the_surface_in_force(tmp_path, every):
     """A surface only on the first revolution of the solution (as the BEM rotor sends it at most every
     surface_every): the acoustics still publishes harmonics and signals for every revolution, once each, from
     that surface (BladeState.surface_revolution names it), all equal to the first; the noise map is computed
@@ -171,8 +174,8 @@ once and published again for the unchanged surface."""
     procs = [start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)], env, tmp_path / "rec.log")]
     try:
         assert wait_for_line(tmp_path / "rec.log", "recorder: writing", 30)
-        procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "first-only"], env,
-                           tmp_path / "stand.log"))
+        procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "first-only", str(every)],
+                           env, tmp_path / "stand.log"))
         procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
                             "-p", "map_n_y:=4", "-p", "noise_map_every:=2"], env, tmp_path / "acoustics.log"))
         assert wait_for_line(tmp_path / "acoustics.log", "waiting for /rotor/info", 60)
@@ -180,30 +183,30 @@ once and published again for the unchanged surface."""
                                          "/acoustics/bpf_harmonics": (1, 1)}, 60)
         assert ok, probe
         rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
-                       "-p", "inflow:=uniform", "-p", "max_revolutions:=8", "-p", "revolution_period_s:=0.2",
+                       "-p", "inflow:=uniform", "-p", "max_revolutions:=16", "-p", "revolution_period_s:=0.2",
                        "-p", "wait_for_subscribers:=3"], env, tmp_path / "rotor.log")
         procs.append(rotor)
         rotor.wait(timeout=300)
         assert rotor.returncode == 0, (tmp_path / "rotor.log").read_text()
-        ok, counts = wait_for_bag_counts(bag, {"/rotor/blade_state": 8, "/acoustics/bpf_harmonics": 8,
-                                               "/acoustics/mic_signals": 8, "/acoustics/noise_map": 4}, 120)
+        ok, counts = wait_for_bag_counts(bag, {"/rotor/blade_state": 16, "/acoustics/bpf_harmonics": 16,
+                                               "/acoustics/mic_signals": 16, "/acoustics/noise_map": 8}, 120)
     finally:
         for p in reversed(procs):
             stop(p)
     assert ok, f"recorded {counts}\n" + (tmp_path / "acoustics.log").read_text()[-3000:]
-    assert counts["/rotor/surface_pressure"] == 1, counts
+    assert counts["/rotor/surface_pressure"] == (6 if every else 1), counts  # revolutions 0 (3, 6, 9, 12, 15)
     states = [m for _, _, m in read_bag(bag, {"/rotor/blade_state"})]
     assert {m.surface_revolution for m in states} == {0}
     harm = [m for _, _, m in read_bag(bag, {"/acoustics/bpf_harmonics"})]
-    assert sorted(m.revolution for m in harm) == list(range(8))  # every revolution, each once
+    assert sorted(m.revolution for m in harm) == list(range(16))  # every revolution, each once
     for m in harm[1:]:
         np.testing.assert_array_equal(m.spl_db, harm[0].spl_db)
     # a map every 2 revolutions, computed once: the surface did not change
     maps = [m for _, _, m in read_bag(bag, {"/acoustics/noise_map"})]
-    assert sorted(m.revolution for m in maps) == [0, 2, 4, 6]
+    assert sorted(m.revolution for m in maps) == list(range(0, 16, 2))
     for m in maps[1:]:
         np.testing.assert_array_equal(m.bvispl_db, maps[0].bvispl_db)
     assert (tmp_path / "acoustics.log").read_text().count("noise map of revolution") == 1
     period = 2 * np.pi / 109.12
     assert sorted(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in harm) == \
-        pytest.approx([k * period for k in range(8)], abs=1e-8)  # each revolution's own simulated time
+        pytest.approx([k * period for k in range(16)], abs=1e-8)  # each revolution's own simulated time

@@ -88,21 +88,27 @@ class AcousticsNode:
         self._map_waiters = []  # (revolution, control_step, t_sim) due on the surface of the map in flight
         self._dropped = 0  # blade-state revolutions dropped unanswered (their surface never came)
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
-        self.pub_signals = self.node.create_publisher(T("MicrophoneSignals"), "/acoustics/mic_signals",
-                                                      topic_qos("/acoustics/mic_signals"))
+        # Choice: a writer history of KEEP_WAITING_REVOLUTIONS (the contract's 10 is a reader's): the revolutions
+        # answered at once after a stall reach a reliable reader, instead of overwriting each other unacked
+        signals_qos = topic_qos("/acoustics/mic_signals")
+        signals_qos.depth = KEEP_WAITING_REVOLUTIONS
+        self.pub_signals = self.node.create_publisher(T("MicrophoneSignals"), "/acoustics/mic_signals", signals_qos)
         from rclpy.event_handler import PublisherEventCallbacks
         self.offered_deadline_misses = 0
-        self.pub_harm = self.node.create_publisher(
-            T("BpfHarmonics"), "/acoustics/bpf_harmonics",
-            topic_qos("/acoustics/bpf_harmonics", deadline_s=self.p["harmonics_deadline_s"]),
-            event_callbacks=PublisherEventCallbacks(deadline=self._on_deadline))
+        harm_qos = topic_qos("/acoustics/bpf_harmonics", deadline_s=self.p["harmonics_deadline_s"])
+        harm_qos.depth = KEEP_WAITING_REVOLUTIONS
+        self.pub_harm = self.node.create_publisher(T("BpfHarmonics"), "/acoustics/bpf_harmonics", harm_qos,
+                                                   event_callbacks=PublisherEventCallbacks(deadline=self._on_deadline))
         self.pub_map = self.node.create_publisher(T("NoiseMap"), "/acoustics/noise_map",
                                                   topic_qos("/acoustics/noise_map"))
         self.node.create_subscription(T("RotorInfo"), "/rotor/info", self._on_info, topic_qos("/rotor/info"))
-        self.node.create_subscription(T("SurfacePressure"), "/rotor/surface_pressure", self._on_surface,
-                                      topic_qos("/rotor/surface_pressure"))
-        self.node.create_subscription(T("BladeState"), "/rotor/blade_state", self._on_state,
-                                      topic_qos("/rotor/blade_state"))
+        self.sub_surface = self.node.create_subscription(T("SurfacePressure"), "/rotor/surface_pressure",
+                                                         self._on_surface, topic_qos("/rotor/surface_pressure"))
+        # Choice: a reader history of KEEP_WAITING_REVOLUTIONS (the contract's 10 is the writer's): after a stall
+        # (the first surface's compilation, seconds) the revolutions that came meanwhile are answered, not dropped
+        state_qos = topic_qos("/rotor/blade_state")
+        state_qos.depth = KEEP_WAITING_REVOLUTIONS
+        self.sub_state = self.node.create_subscription(T("BladeState"), "/rotor/blade_state", self._on_state, state_qos)
         self.pending = []  # (surface message, DDS source timestamp ns)
         self.pending_states = []  # (revolution, control_step, surface_revolution, stamp, DDS source timestamp ns)
         # /diagnostics: compute per new surface, and wall latency from the rotor's publication of a revolution
@@ -176,10 +182,14 @@ class AcousticsNode:
         self._answer(msg.revolution, msg.control_step, t_sim, result, source_ns)
 
     def process_state(self, revolution, control_step, surface_revolution, stamp_msg, source_ns=None) -> bool:
-        """A blade-state revolution, from the surface it names; False while that surface has not come."""
-        result = self._by_surface.get(surface_revolution)
-        if result is None:
+        """A blade-state revolution, from the surface of its solution; False while none has come. Any surface
+        between the one it names (its solution's first) and itself is of the same solution: a new solution
+        names its own first revolution, so the newest of those is taken (the named one may be gone from the
+        kept surfaces, or never seen by a late subscriber)."""
+        same = [k for k in self._by_surface if surface_revolution <= k <= revolution]
+        if not same:
             return False
+        result = self._by_surface[max(same)]
         self._answer(revolution, control_step, stamp_msg.sec + 1e-9 * stamp_msg.nanosec, result, source_ns)
         return True
 
@@ -246,14 +256,20 @@ class AcousticsNode:
             self.mapper.submit(revolution, "levels", source)
 
     def _drain(self, stop):
-        """Every surface that arrived, then every revolution whose surface is there, in order."""
-        msgs, self.pending = self.pending, []
-        for msg, source_ns in msgs:
-            if stop.is_set():
-                return
-            with interruptible():
-                self.process(msg, source_ns)
-        waiting = [item for item in self.pending_states if not self.process_state(*item)]
+        """Every revolution that arrived, in revolution order (a surface before the blade state of its own
+        revolution); a blade state whose surface has not come waits, and the ones after it wait with it."""
+        items = [(m.revolution, 0, (m, ns)) for m, ns in self.pending] + \
+                [(item[0], 1, item) for item in self.pending_states]
+        self.pending = []
+        waiting = []
+        for _, kind, item in sorted(items, key=lambda x: (x[0], x[1])):
+            if kind == 0:
+                if stop.is_set():
+                    continue
+                with interruptible():
+                    self.process(*item)
+            elif waiting or not self.process_state(*item):
+                waiting.append(item)
         if len(waiting) > KEEP_WAITING_REVOLUTIONS:  # their surfaces are not coming (a rotor without surface)
             if not self._dropped:
                 self.node.get_logger().warning(f"revolution {waiting[0][0]}: its surface (revolution {waiting[0][2]}) "

@@ -212,3 +212,4 @@ def parse_overrides(text: str) -> dict:
     if not isinstance(value, dict):
         raise ParameterError(f"parameter 'config_overrides' = {text!r}: expected a mapping of dotted keys")
     return value
+
