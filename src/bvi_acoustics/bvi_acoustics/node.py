@@ -174,8 +174,17 @@ class AcousticsNode:
         t0 = time.perf_counter()
         result, computed = self._result(msg)
         self._by_surface[msg.revolution] = result
-        for old in sorted(self._by_surface)[:-KEEP_SURFACES]:
-            del self._by_surface[old]
+        # keep every revolution of the last KEEP_SURFACES distinct surfaces (a repeat shares its result object),
+        # so a queued blade state finds the surface of its solution however many repeats came after it
+        recent = []
+        for rev in sorted(self._by_surface, reverse=True):
+            if not any(self._by_surface[rev] is r for r in recent):
+                recent.append(self._by_surface[rev])
+        keep = recent[:KEEP_SURFACES]
+        for rev in sorted(self._by_surface)[:-4 * KEEP_WAITING_REVOLUTIONS]:  # a bound on the repeats kept
+            del self._by_surface[rev]
+        for rev in [k for k, r in self._by_surface.items() if not any(r is x for x in keep)]:
+            del self._by_surface[rev]
         if computed:
             self.timing.compute(time.perf_counter() - t0)
         t_sim = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
