@@ -473,9 +473,10 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     return out
 
 
-# the values every node's /diagnostics carries (bvi_ros.diagnostics.TimingStats); a node's own come after them
-STANDARD_TIMING = ("level", "rate_hz", "period_jitter_p50_ms", "period_jitter_p99_ms", "deadline_misses", "ticks",
-                   "compute_p50_ms", "compute_max_ms", "latency_p50_ms", "latency_p99_ms")
+# the values every node's /diagnostics carries; a node's own come after them
+def _standard_timing() -> tuple:
+    from bvi_ros.diagnostics import TimingStats
+    return ("level", *TimingStats().values())
 
 
 def print_summary(s: dict):
@@ -513,12 +514,13 @@ def print_summary(s: dict):
         rows.append(("wall: identification (incl. start-up)", _fmt_s(s["identification_s"])))
     if s["step_compute_s"]:
         rows.append(("wall: median controller step compute", f"{1e3 * float(np.median(s['step_compute_s'])):.2f} ms"))
+    standard = _standard_timing()
     for name, t in sorted(s.get("timing", {}).items()):  # each node's last /diagnostics report
         rows.append((f"{name} ({t['level']})", f"rate {t['rate_hz']} Hz, jitter p50/p99 {t['period_jitter_p50_ms']} / "
                      f"{t['period_jitter_p99_ms']} ms, deadline misses {t['deadline_misses']}, compute p50/max "
                      f"{t['compute_p50_ms']} / {t['compute_max_ms']} ms, latency p50/p99 {t['latency_p50_ms']} / "
                      f"{t['latency_p99_ms']} ms"
-                     + "".join(f", {k.replace('_', ' ')} {v}" for k, v in t.items() if k not in STANDARD_TIMING)))
+                     + "".join(f", {k.replace('_', ' ')} {v}" for k, v in t.items() if k not in standard)))
     rows.append(("wall: total", _fmt_s(s["wall_s"])))
     width = max(len(r[0]) for r in rows)
     print("\n" + "=" * (width + 40))

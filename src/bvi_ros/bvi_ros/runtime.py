@@ -47,30 +47,6 @@ class interruptible:
         return False
 
 
-class BudgetExceeded(Exception):
-    """A computation ran past its wall_budget."""
-
-
-class wall_budget:
-    """Context of a computation that may take at most `seconds` of wall time (SIGALRM; the main thread
-    only): past it, BudgetExceeded is raised there, at the next Python-level step."""
-
-    def __init__(self, seconds: float):
-        self.seconds = float(seconds)
-
-    def __enter__(self):
-        def handler(signum, frame):
-            raise BudgetExceeded(f"wall-time budget of {self.seconds:g} s exceeded")
-        self._old = signal.signal(signal.SIGALRM, handler)
-        signal.setitimer(signal.ITIMER_REAL, self.seconds)
-        return self
-
-    def __exit__(self, *exc):
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
-        signal.signal(signal.SIGALRM, self._old)
-        return False
-
-
 def stop_event() -> StopSignal:
     """An event set by SIGINT or SIGTERM (which also interrupt an `interruptible` computation)."""
     event = StopSignal()
@@ -212,4 +188,3 @@ def parse_overrides(text: str) -> dict:
     if not isinstance(value, dict):
         raise ParameterError(f"parameter 'config_overrides' = {text!r}: expected a mapping of dotted keys")
     return value
-
