@@ -37,6 +37,8 @@ PARAMETERS = [
     ("map_n_y", 0, "override the plane's n_y (0 = the file's)", (0, 401)),
     ("upsample", 0, "source-time samples per azimuth step for F1A (0 = the core's default)", (0, 64)),
     ("n_samples", 0, "reception samples per revolution (0 = n_tau); a multiple of n_blades", (0, 65536)),
+    ("map_flush_s", 10.0, "at shutdown, wait at most this long for the noise map in flight and publish it (below the "
+     "launcher's 20 s between SIGINT and SIGTERM)", (0.0, 600.0)),
     ("harmonics_deadline_s", 0.0, "deadline QoS offered on /acoustics/bpf_harmonics (a longer gap between two "
      "revolutions' harmonics is a missed deadline, counted on /diagnostics); 0 = none", (0.0, 3600.0)),
 ]
@@ -51,6 +53,18 @@ class PlaneMapper:
 
     def __init__(self, plane, upsample, n_samples):
         self.plane, self.upsample, self.n_samples = plane, upsample, n_samples
+        self._warm_up()
+
+    def _warm_up(self):
+        """Compile (or load from numba's cache) the F1A kernels on a tiny source and a 2 x 2 grid, while the
+        rotor is still solving: the first real map then costs its computation only (numba compiles per
+        argument type, not per size)."""
+        from dataclasses import replace
+        from bvi_acoustics.synthetic import synthetic_source
+        tiny = replace(self.plane, x_m=self.plane.x_m[:2], y_m=self.plane.y_m[:2])
+        source = synthetic_source(n_azimuth=16, n_chordwise=4, n_spanwise=2)
+        kin = f1a.source_kinematics(source, self.upsample)
+        plane_levels(source, tiny, kinematics=kin, upsample=self.upsample, n_samples=None)
 
     def levels(self, source):
         kin = f1a.source_kinematics(source, self.upsample)
@@ -131,6 +145,9 @@ class AcousticsNode:
             plane.x_m = np.linspace(plane.x_m[0], plane.x_m[-1], nx)
             plane.y_m = np.linspace(plane.y_m[0], plane.y_m[-1], ny)
         self.plane = plane
+        if self.mapper is None:  # started now, so that it compiles while the rotor solves its first revolution
+            self.mapper = BackgroundProcess(functools.partial(PlaneMapper, self.plane, self.p["upsample"] or None,
+                                                              self.p["n_samples"] or None), nice=5)
 
     def _on_surface(self, msg, info):
         self.pending.append((msg, info["source_timestamp"]))  # processed in run(), outside the callback, in order
@@ -238,10 +255,7 @@ class AcousticsNode:
     def _map(self):
         """Start the wanted map when the mapper is free; publish a finished one."""
         if self.mapper is None:
-            if self._map_wanted is None or self.plane is None:
-                return
-            self.mapper = BackgroundProcess(functools.partial(PlaneMapper, self.plane, self.p["upsample"] or None,
-                                                              self.p["n_samples"] or None), nice=5)
+            return
         if self._map_job is not None:
             out = self.mapper.poll()
             if out is None:
@@ -263,6 +277,23 @@ class AcousticsNode:
             self._map_wanted = None
             self._map_job = (revolution, control_step, t_sim, source)
             self.mapper.submit(revolution, "levels", source)
+
+    def _flush_map(self):
+        """At shutdown: the map in flight (or the one due) is computed and published within map_flush_s, and
+        acknowledged by its reliable readers (the recorder stops after the nodes), so that a run's last
+        surface has its map in the bag."""
+        import rclpy
+        if self.mapper is None or (self._map_job is None and self._map_wanted is None) or not rclpy.ok():
+            return
+        end = time.monotonic() + self.p["map_flush_s"]
+        while (self._map_job is not None or self._map_wanted is not None) and time.monotonic() < end:
+            self._map()
+            time.sleep(0.02)
+        if self._map_job is not None or self._map_wanted is not None:
+            self.node.get_logger().warning(f"noise map not finished within map_flush_s {self.p['map_flush_s']} s "
+                                           "at shutdown: not published")
+        from rclpy.duration import Duration
+        self.pub_map.wait_for_all_acked(Duration(seconds=2.0))
 
     def _drain(self, stop):
         """Every revolution that arrived, in revolution order (a surface before the blade state of its own
@@ -298,6 +329,7 @@ class AcousticsNode:
                 if (self.pending or self.pending_states) and self.info is not None:
                     self._drain(stop)
                 self._map()
+            self._flush_map()
         finally:
             if self.mapper is not None:
                 self.mapper.close()
