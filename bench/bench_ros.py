@@ -219,8 +219,8 @@ def run(quick: bool = True) -> list:
     for n_w in (1, 2):
         farm_s, wall = _farm(n_w)
         rows.append(dict(name=f"database, synthetic plant, {n_w} worker(s)", value=farm_s, unit="s",
-                         note=f"37 cases farmed over EvaluateControl; {wall:.1f} s incl. client start: service "
-                              "round-trip overhead only (the rotor plant needs the free-wake BEM)"))
+                         note=f"37 cases farmed over the EvaluateControl action; {wall:.1f} s incl. client start: "
+                              "goal round-trip overhead only (the rotor plant needs the free-wake BEM)"))
     return rows
 
 

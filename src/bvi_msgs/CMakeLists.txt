@@ -4,6 +4,7 @@ project(bvi_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RotorInfo.msg"
@@ -14,8 +15,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/NoiseMap.msg"
   "msg/AtrCommand.msg"
   "msg/ControlStatus.msg"
-  "srv/EvaluateControl.srv"
-  DEPENDENCIES std_msgs
+  "action/EvaluateControl.action"
+  DEPENDENCIES std_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

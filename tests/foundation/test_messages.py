@@ -83,15 +83,17 @@ def test_contract_messages_roundtrip(type_name, fields):
             assert got == value
 
 
-def test_evaluate_control_service_types():
-    from bvi_msgs.srv import EvaluateControl
-    request = EvaluateControl.Request(case_key="abc", case_index=3, model="torsion_only",
-                                      u_rad=[0.001] * 8)
-    response = EvaluateControl.Response(success=True, z_db=[80.0] * 12, worker_name="w1")
-    _, back_req = _roundtrip(request)
-    _, back_resp = _roundtrip(response)
-    assert back_req.case_index == 3 and len(back_req.u_rad) == 8
-    assert back_resp.success and len(back_resp.z_db) == 12
+def test_evaluate_control_action_types():
+    from bvi_msgs.action import EvaluateControl
+    goal = EvaluateControl.Goal(case_key="abc", case_index=3, model="torsion_only", u_rad=[0.001] * 8)
+    result = EvaluateControl.Result(success=True, z_db=[80.0] * 12, worker_name="w1")
+    feedback = EvaluateControl.Feedback(stage="solving", elapsed_s=1.5)
+    _, back_goal = _roundtrip(goal)
+    _, back_result = _roundtrip(result)
+    _, back_feedback = _roundtrip(feedback)
+    assert back_goal.case_index == 3 and len(back_goal.u_rad) == 8
+    assert back_result.success and len(back_result.z_db) == 12
+    assert (back_feedback.stage, back_feedback.elapsed_s) == ("solving", 1.5)
 
 
 def test_control_status_constants_are_the_controller_states():

@@ -4,9 +4,10 @@
 Every revolution is answered once: a /rotor/blade_state revolution from the surface it names
 (BladeState.surface_revolution, the solution in force), a /rotor/surface_pressure revolution from its own
 surface. An unchanged surface reuses the last microphone result (no recomputation), so a paced rotor's
-revolutions cost the publication only. The noise map is computed in its own process
-(bvi_ros.background, nice 5: below the microphones), so a map never delays the microphones; while one is
-computing, the next due map waits for it; a map due on an unchanged surface is the last one again.
+revolutions cost the publication only. The noise map is computed in its own process (bvi_ros.background;
+it compiles at start-up, then maps at nice 5, below the microphones), so a map never delays the
+microphones; while one is computing, the next due map waits for it; a map due on an unchanged surface is
+the last one again; at shutdown the map in flight is finished and published (map_flush_s).
 
     python -m bvi_acoustics.node --ros-args --params-file src/bvi_acoustics/config/bvi_acoustics.params.yaml
 A thin adapter over bvi_acoustics.evaluate (microphone_levels, plane_levels), the pipeline the
@@ -14,6 +15,7 @@ controller's identification plant uses too.
 """
 import functools
 import hashlib
+import os
 import sys
 import time
 
@@ -44,6 +46,9 @@ PARAMETERS = [
 ]
 
 
+# Choice: the mapper compiles at the node's priority (its first map is then ready about when the first surface
+# is), and maps at nice 5, below the microphones, which the controller waits on
+MAPPER_NICE = 5
 KEEP_SURFACES = 4  # microphone results kept by surface revolution (a revolution names a recent surface)
 KEEP_WAITING_REVOLUTIONS = 200  # blade-state revolutions waiting for their surface, at most (oldest dropped)
 
@@ -51,9 +56,10 @@ KEEP_WAITING_REVOLUTIONS = 200  # blade-state revolutions waiting for their surf
 class PlaneMapper:
     """The noise map of a surface on one plane, in the mapper process: kinematics, then F1A on the grid."""
 
-    def __init__(self, plane, upsample, n_samples):
+    def __init__(self, plane, upsample, n_samples, nice_after_warm_up: int = MAPPER_NICE):
         self.plane, self.upsample, self.n_samples = plane, upsample, n_samples
         self._warm_up()
+        os.nice(nice_after_warm_up)
 
     def _warm_up(self):
         """Compile (or load from numba's cache) the F1A kernels on a tiny source and a 2 x 2 grid, while the
@@ -147,7 +153,7 @@ class AcousticsNode:
         self.plane = plane
         if self.mapper is None:  # started now, so that it compiles while the rotor solves its first revolution
             self.mapper = BackgroundProcess(functools.partial(PlaneMapper, self.plane, self.p["upsample"] or None,
-                                                              self.p["n_samples"] or None), nice=5)
+                                                              self.p["n_samples"] or None), nice=0)
 
     def _on_surface(self, msg, info):
         self.pending.append((msg, info["source_timestamp"]))  # processed in run(), outside the callback, in order
@@ -324,11 +330,14 @@ class AcousticsNode:
         executor = SingleThreadedExecutor()
         executor.add_node(self.node)
         try:
-            while not stop.is_set() and rclpy.ok():
-                executor.spin_once(timeout_sec=0.01 if self._map_job else 0.05)
-                if (self.pending or self.pending_states) and self.info is not None:
-                    self._drain(stop)
-                self._map()
+            try:
+                while not stop.is_set() and rclpy.ok():
+                    executor.spin_once(timeout_sec=0.01 if self._map_job else 0.05)
+                    if (self.pending or self.pending_states) and self.info is not None:
+                        self._drain(stop)
+                    self._map()
+            except KeyboardInterrupt:  # SIGINT during a surface's computation: that surface is not answered
+                self.node.get_logger().info("stopped during a surface's computation")
             self._flush_map()
         finally:
             if self.mapper is not None:

@@ -1,21 +1,27 @@
-"""Identification worker: serves bvi_msgs/srv/EvaluateControl at /bvi/evaluate_control/<worker_name>,
-one open-loop case per call (rotor simulator + inverse + acoustics through the controller's plant).
+"""Identification worker: serves the action bvi_msgs/action/EvaluateControl at
+/bvi/evaluate_control/<worker_name>, one open-loop case per goal (rotor simulator + inverse + acoustics
+through the controller's plant), with progress feedback, cancel and a signed result.
 
     python -m bvi_atr_controller.worker_node --ros-args -p worker_name:=w1 -p case_file:=... -p plant:=rotor
-Workers may run on other hosts of the same ROS domain; the farm client discovers them by service name.
+Workers may run on other hosts of the same ROS domain; the farm client discovers them by action name.
+The case is computed in the worker's own case process (bvi_ros.background), so a cancelled goal stops at
+once (that process is replaced) and the node answers cancel requests and publishes feedback meanwhile.
 """
+import functools
 import os
 import socket
 import sys
+import threading
 import time
 
 import numpy as np
 
-from bvi_ros.wire import EVALUATE_SERVICE_TYPE, WORKER_SERVICE_PREFIX, message_class
-from bvi_ros.runtime import ParameterError, declare, interruptible, node_main, parse_overrides
+from bvi_ros.background import BackgroundProcess
+from bvi_ros.wire import EVALUATE_ACTION_TYPE, WORKER_ACTION_PREFIX, message_class
+from bvi_ros.runtime import ParameterError, declare, node_main, parse_overrides
 
 PARAMETERS = [
-    ("worker_name", "", "service suffix; empty = <host>_<pid>", None),
+    ("worker_name", "", "action name suffix; empty = <host>_<pid>", None),
     ("config_file", "", "controller YAML; empty = the package's config/controller.yaml", None),
     ("config_overrides", "", "YAML mapping of dotted controller-config keys, e.g. '{plant.model: full}'", None),
     ("case_file", "", "rotor case YAML; empty = the rotor package's default case", None),
@@ -24,19 +30,37 @@ PARAMETERS = [
     # Choice: nice 10 by default, as the rotor's solver process: identification is background work, and
     # the paced loop (rotor, acoustics, controller at nice 0) takes the cores first.
     ("nice", 10, "scheduling-priority offset of this worker (higher = lower priority)", (0, 19)),
+    ("feedback_period_s", 1.0, "period of the progress feedback of a goal being solved", (0.05, 3600.0)),
     ("command_key_file", "", "this run's key file (bvi_ros.command_auth; the launcher passes its own): only "
-     "requests signed with it are served, and every answer is signed; empty = serve anyone, answers unsigned "
+     "goals signed with it are accepted, and every result is signed; empty = serve anyone, results unsigned "
      "(a controller with a key refuses them)", None),
 ]
+
+
+class CaseEvaluator:
+    """The plant of one worker, in its case process: built there (the baseline loads at the first case)."""
+
+    def __init__(self, plant: str, config_file, config_overrides: str, case_file):
+        from .config import load_config
+        from .driver import build_plant
+        cfg = load_config(config_file, parse_overrides(config_overrides))
+        self.evaluate = build_plant(plant, cfg, case_file, need_inverse=False)[0]
+
+    def case(self, u_rad):
+        """(z_db, bvispl_db, oaspl_db) of one input."""
+        result = self.evaluate(np.asarray(u_rad, dtype=float))
+        z = np.asarray(getattr(result, "z_db", result), dtype=float).reshape(-1)
+        return z, float(getattr(result, "bvispl_db", np.nan)), float(getattr(result, "oaspl_db", np.nan))
 
 
 class WorkerNode:
     def __init__(self, args):
         import rclpy
-        from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+        from rclpy.action import ActionServer, CancelResponse, GoalResponse
+        from rclpy.callback_groups import ReentrantCallbackGroup
 
         from .config import ConfigError, load_config
-        from .driver import build_plant
+        from .driver import plant_key_of
         # node name "bvi_worker" (the launcher remaps it to bvi_worker_<name> with -r __node:=...)
         self.node = rclpy.create_node("bvi_worker")
         self.p = declare(self.node, PARAMETERS)
@@ -52,8 +76,7 @@ class WorkerNode:
             raise ParameterError(f"parameter 'config_file': {exc}") from None
         try:
             from .database import wire_key
-            self.evaluate, key, _ = build_plant(self.p["plant"], cfg, self.p["case_file"] or None, need_inverse=False)
-            self.key = wire_key(key)
+            self.key = wire_key(plant_key_of(self.p["plant"], cfg, self.p["case_file"] or None))
         except ValueError as exc:  # CaseError and friends are ValueErrors naming file/key/value
             raise ParameterError(f"parameter 'case_file': {exc}") from None
         self.model = cfg.model
@@ -64,58 +87,101 @@ class WorkerNode:
                 self.auth = ServiceAuth(load_key_file(self.p["command_key_file"]))
             except CommandAuthError as exc:
                 raise ParameterError(f"parameter 'command_key_file': {exc}") from None
-        self.refused = 0  # requests not signed with the run's key
-        self.service_name = f"{WORKER_SERVICE_PREFIX}/{name}"
-        self.node.create_service(message_class(EVALUATE_SERVICE_TYPE), self.service_name, self._evaluate,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
-        self.n_served = 0
-        print(f"worker {name}: serving {self.service_name} (plant key {self.key}, model {self.model}; requests "
+        self.refused = 0  # goals not signed with the run's key
+        self.n_served = self.n_canceled = 0
+        self.stop = threading.Event()  # run()'s stop event once running
+        self.cases = BackgroundProcess(self._factory(), nice=0)  # inherits this process's nice
+        self.action = message_class(EVALUATE_ACTION_TYPE)
+        self.action_name = f"{WORKER_ACTION_PREFIX}/{name}"
+        self._accept, self._cancel = GoalResponse.ACCEPT, CancelResponse.ACCEPT
+        self._reject = GoalResponse.REJECT
+        # one case at a time (a lock: a second goal waits for the first); goal and cancel requests are
+        # answered meanwhile (reentrant group, multi-threaded executor in run())
+        self.server = ActionServer(self.node, self.action, self.action_name, self._execute,
+                                   goal_callback=self._on_goal, cancel_callback=self._on_cancel,
+                                   callback_group=ReentrantCallbackGroup())
+        self._lock = threading.Lock()
+        print(f"worker {name}: serving {self.action_name} (plant key {self.key}, model {self.model}; goals "
               + ("authenticated)" if self.auth else "NOT authenticated: no command_key_file)"), flush=True)
 
-    def _evaluate(self, request, response):
-        """One case; with a key, an unsigned or foreign request is refused before any work, and the answer
-        is signed last (its tag covers the request and every answer field)."""
-        response = self._answer(request, response)
-        if self.auth is not None:
-            self.auth.sign_response(request, response)
-        return response
+    def _factory(self):
+        return functools.partial(CaseEvaluator, self.p["plant"], self.p["config_file"] or None,
+                                 self.p["config_overrides"], self.p["case_file"] or None)
 
-    def _answer(self, request, response):
-        t0 = time.perf_counter()
-        response.worker_name = self.name
-        why = self.auth.check_request(request) if self.auth is not None else ""
+    def _on_goal(self, goal):
+        """Refuse, before any work, a goal not signed with the run's key (when the worker has one)."""
+        why = self.auth.check_request(goal) if self.auth is not None else ""
         if why:
             self.refused += 1
-            response.success, response.message = False, f"worker {self.name} refused the request: {why}"
-            print(f"worker {self.name}: refused case {request.case_index} ({why}); {self.refused} refused in all",
+            print(f"worker {self.name}: refused case {goal.case_index} ({why}); {self.refused} refused in all",
                   flush=True)
-            return response
-        if request.case_key != self.key or request.model != self.model:
-            response.success = False
-            response.message = (f"worker {self.name} evaluates plant {self.key!r} model {self.model!r}; request "
-                                f"was for {request.case_key!r} model {request.model!r}")
-            return response
-        try:
-            with interruptible():
-                result = self.evaluate(np.asarray(request.u_rad, dtype=float))
-        except Exception as exc:  # reported to the client, which stops the database with this message
-            response.success = False
-            response.message = f"case {request.case_index}: {type(exc).__name__}: {exc}"
-            return response
-        z = np.asarray(getattr(result, "z_db", result), dtype=float).reshape(-1)
-        response.z_db = z
-        response.bvispl_db = float(getattr(result, "bvispl_db", np.nan))
-        response.oaspl_db = float(getattr(result, "oaspl_db", np.nan))
-        response.success = bool(np.all(np.isfinite(z)))
-        response.message = "ok" if response.success else "non-finite z"
-        response.compute_s = time.perf_counter() - t0
+            return self._reject
+        return self._accept
+
+    def _on_cancel(self, goal_handle):
+        return self._cancel
+
+    def _execute(self, goal_handle):
+        """One case; the result is signed last (its tag covers the goal and every result field)."""
+        with self._lock:  # one case process: goals are solved one after another
+            result = self._solve(goal_handle)
+        if self.auth is not None:
+            self.auth.sign_response(goal_handle.request, result)
+        return result
+
+    def _solve(self, goal_handle):
+        goal = goal_handle.request
+        result = self.action.Result(worker_name=self.name)
+        t0 = time.perf_counter()
+        if goal.case_key != self.key or goal.model != self.model:
+            result.success = False
+            result.message = (f"worker {self.name} evaluates plant {self.key!r} model {self.model!r}; goal "
+                              f"was for {goal.case_key!r} model {goal.model!r}")
+            goal_handle.abort()
+            return result
+        self.cases.submit(goal.case_index, "case", np.asarray(goal.u_rad, dtype=float))
+        next_feedback = 0.0
+        while True:
+            out = self.cases.poll()
+            if out is not None:
+                break
+            if goal_handle.is_cancel_requested or self.stop.is_set():
+                self.cases.cancel()
+                self.n_canceled += 1
+                result.success, result.message = False, f"case {goal.case_index}: canceled"
+                print(f"worker {self.name}: canceled case {goal.case_index} after {time.perf_counter() - t0:.2f} s",
+                      flush=True)
+                goal_handle.canceled() if goal_handle.is_cancel_requested else goal_handle.abort()
+                return result
+            now = time.perf_counter() - t0
+            if now >= next_feedback:
+                goal_handle.publish_feedback(self.action.Feedback(
+                    stage="solving" if self.cases.ready else "starting", elapsed_s=now))
+                next_feedback = now + self.p["feedback_period_s"]
+            time.sleep(0.02)
+        result.compute_s = time.perf_counter() - t0
+        if not out.ok:  # reported to the client, which stops the database with this message
+            result.success, result.message = False, f"case {goal.case_index}: {out.error}"
+            goal_handle.abort()
+            return result
+        z, result.bvispl_db, result.oaspl_db = out.value
+        result.z_db = z
+        result.success = bool(np.all(np.isfinite(z)))
+        result.message = "ok" if result.success else "non-finite z"
+        goal_handle.succeed() if result.success else goal_handle.abort()
         self.n_served += 1
-        print(f"worker {self.name}: case {request.case_index} in {response.compute_s:.2f} s", flush=True)
-        return response
+        print(f"worker {self.name}: case {goal.case_index} in {result.compute_s:.2f} s", flush=True)
+        return result
 
     def run(self, stop):
+        from rclpy.executors import MultiThreadedExecutor
+
         from bvi_ros.runtime import spin_until
-        spin_until(self.node, stop)
+        self.stop = stop
+        try:
+            spin_until(self.node, stop, executor=MultiThreadedExecutor(num_threads=4))
+        finally:
+            self.cases.close()
 
 
 def main(argv=None) -> int:

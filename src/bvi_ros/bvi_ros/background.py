@@ -123,6 +123,11 @@ class BackgroundProcess:
                            wall_s=time.monotonic() - started, over_budget=True)
         return None
 
+    def cancel(self):
+        """Abandon the request in flight: the child is killed and a fresh one builds its object again."""
+        if self.busy is not None:
+            self._replace()
+
     def _replace(self):
         self.kill()
         self.restarts += 1

@@ -43,9 +43,9 @@ SIGNED_FIELDS = (("header.stamp.sec", "int32"), ("header.stamp.nanosec", "uint32
                  ("run_id", "string"), ("sequence", "uint64"))
 TAG_FIELD = "auth_tag"
 _SCALAR_FORMATS = {"int32": "<i", "uint32": "<I", "uint64": "<Q", "bool": "<?", "float64": "<d"}
-# The identification service (bvi_msgs/srv/EvaluateControl) under the same run key: the controller signs each
-# request (with a fresh nonce), the worker signs its answer over the request's fields and its own, so a
-# process that merely advertises a worker service cannot feed the database, nor use the workers.
+# The identification action (bvi_msgs/action/EvaluateControl) under the same run key: the controller signs each
+# goal (the request, with a fresh nonce), the worker signs its result (the response) over the goal's fields and
+# its own, so a process that merely serves a worker action cannot feed the database, nor use the workers.
 REQUEST_DOMAIN = b"bvi/evaluate_control/request/hmac-sha256/v1\0"
 RESPONSE_DOMAIN = b"bvi/evaluate_control/response/hmac-sha256/v1\0"
 REQUEST_FIELDS = (("case_key", "string"), ("case_index", "uint32"), ("model", "string"), ("u_rad", "float64[]"),
@@ -162,8 +162,8 @@ def compute_tag(key: bytes, msg, fields=SIGNED_FIELDS, domain=DOMAIN) -> bytes:
 
 
 class ServiceAuth:
-    """EvaluateControl under the run key: sign_request / check_request on the worker, sign_response /
-    check_response on the farm client. The check_* return '' (accepted) or a one-line reason. A request's
+    """EvaluateControl under the run key (request = the action's goal, response = its result): sign_request
+    and check_request on the worker, sign_response and check_response on the farm client. The check_* return '' (accepted) or a one-line reason. A request's
     nonce is accepted once by a worker (a replayed request is refused)."""
 
     def __init__(self, key: CommandKey, max_nonces: int = 100_000):

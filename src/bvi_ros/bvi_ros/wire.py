@@ -118,8 +118,8 @@ TOPICS = {
     "/atr/status": ("bvi_msgs/msg/ControlStatus", "stream"),
 }
 CLOCK_TOPIC = ("/clock", "rosgraph_msgs/msg/Clock")
-EVALUATE_SERVICE_TYPE = "bvi_msgs/srv/EvaluateControl"
-WORKER_SERVICE_PREFIX = "/bvi/evaluate_control"  # each worker serves <prefix>/<worker name>
+EVALUATE_ACTION_TYPE = "bvi_msgs/action/EvaluateControl"
+WORKER_ACTION_PREFIX = "/bvi/evaluate_control"  # each worker serves the action <prefix>/<worker name>
 
 
 def qos(kind: str):
@@ -162,7 +162,7 @@ def topic_qos(topic: str, deadline_s: float = 0.0):
 
 
 def message_class(type_name: str):
-    """'pkg/msg/Type' -> the generated Python class."""
+    """'pkg/msg/Type' (or pkg/action/Type) -> the generated Python class."""
     import importlib
     pkg, kind, name = type_name.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
