@@ -30,6 +30,9 @@ PARAMETERS = [
     # Choice: nice 10 by default, as the rotor's solver process: identification is background work, and
     # the paced loop (rotor, acoustics, controller at nice 0) takes the cores first.
     ("nice", 10, "scheduling-priority offset of this worker (higher = lower priority)", (0, 19)),
+    ("cache_dir", "cache", "the run's cache folder (the controller's cache_dir): each case's fields go to "
+     "<cache_dir>/identification/fields/<case key>.npz, what the rotor's reduced model is fitted to", None),
+    ("save_fields", True, "save each rotor case's fields (BladeState arrays, surface pressure and panels)", None),
     ("feedback_period_s", 1.0, "period of the progress feedback of a goal being solved", (0.05, 3600.0)),
     ("command_key_file", "", "this run's key file (bvi_ros.command_auth; the launcher passes its own): only "
      "goals signed with it are accepted, and every result is signed; empty = serve anyone, results unsigned "
@@ -46,9 +49,13 @@ class CaseEvaluator:
         cfg = load_config(config_file, parse_overrides(config_overrides))
         self.evaluate = build_plant(plant, cfg, case_file, need_inverse=False)[0]
 
-    def case(self, u_rad):
-        """(z_db, bvispl_db, oaspl_db) of one input."""
+    def case(self, u_rad, fields_path=None):
+        """(z_db, bvispl_db, oaspl_db) of one input; with fields_path, the solution's fields saved there
+        (reduced.save_case_fields; a plant without a rotor solution saves none)."""
         result = self.evaluate(np.asarray(u_rad, dtype=float))
+        if fields_path and getattr(result, "solution", None) is not None:
+            from .reduced import save_case_fields
+            save_case_fields(fields_path, u_rad, result.solution)
         z = np.asarray(getattr(result, "z_db", result), dtype=float).reshape(-1)
         return z, float(getattr(result, "bvispl_db", np.nan)), float(getattr(result, "oaspl_db", np.nan))
 
@@ -139,7 +146,13 @@ class WorkerNode:
                               f"was for {goal.case_key!r} model {goal.model!r}")
             goal_handle.abort()
             return result
-        self.cases.submit(goal.case_index, "case", np.asarray(goal.u_rad, dtype=float))
+        fields_path = None
+        if self.p["save_fields"]:
+            from .reduced import case_fields_folder
+
+            from .database import case_key
+            fields_path = str(case_fields_folder(self.p["cache_dir"]) / f"{case_key(goal.case_key, goal.model, goal.u_rad)}.npz")
+        self.cases.submit(goal.case_index, "case", np.asarray(goal.u_rad, dtype=float), fields_path)
         next_feedback = 0.0
         while True:
             out = self.cases.poll()
