@@ -41,6 +41,15 @@ QUICK_CONTROLLER_OVERRIDES = {"weights.wz_per_db2": [1.0] * 4 + [0.0] * 8, "iden
                               "weights.wu_per_rad2": 1.0e8}  # coarse T at the mic under the window (62 dB/deg): the loop on it settles at max |u| 0.22 deg, twist 0.37 deg
 
 
+# Choice: a paced run's controller waits until the reduced model's response to a command is 99 % settled: the
+# wake lag of one revolution (bvi_atr_controller.reduced.WAKE_LAG_REVOLUTIONS) dominates, the torsion transient
+# decays by ~0.04 per revolution (validation/reduced_response.py, coarse case)
+PACED_SETTLING_REVOLUTIONS = 5
+# Choice: after the controller finished, wait this long at most for the free-wake check of its final command (a
+# re-solve at the default resolution takes 75-90 s, and it may queue behind the check of the command before)
+CHECK_WAIT_S = 300.0
+
+
 def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog=f"bvi.py {prog}")
     if need_config:
@@ -60,7 +69,9 @@ def parser(prog: str, need_config: bool) -> argparse.ArgumentParser:
     ap.add_argument("--pace", type=float, default=0.0 if need_config else 1.0,
                     help="rotor revolutions at this multiple of real time (1 = 2 pi / Omega apart in wall time; "
                          "0 = as fast as possible); default %(default)g")
-    ap.add_argument("--settling", type=int, default=1, help="settling revolutions after each command")
+    ap.add_argument("--settling", type=int, default=None,
+                    help="settling revolutions after each command (default: with --pace > 0 the reduced model's 99 %% "
+                         "settling, %d; else 1)" % PACED_SETTLING_REVOLUTIONS)
     ap.add_argument("--noise-map-every", type=int, default=0, help="noise map every k revolutions (0 = default)")
     ap.add_argument("--timeout-s", type=float, default=0.0, help="give up after this wall time (0 = default)")
     ap.add_argument("--controller-config", default="", help="controller YAML (default: the package's)")
@@ -99,6 +110,8 @@ class Monitor:
         self.revolution, self.control_step, self.info = -1, 0, None
         self.actuation, self.peak_torque_nm = "command", 0.0  # what the rotor applies (its watchdog may ramp)
         self.rejected_commands = 0  # /atr/torque_command messages the rotor dropped (authentication)
+        self.models = {}  # revolution -> (control step, BladeState.response_model)
+        self.reduced_model_error = float("nan")  # the rotor's newest free-wake check of a reduced-model command
         sub("/atr/status", "ControlStatus", self.status.append)
         sub("/acoustics/bpf_harmonics", "BpfHarmonics", self.harmonics.append)
         sub("/acoustics/noise_map", "NoiseMap", self.maps.append)
@@ -123,6 +136,17 @@ class Monitor:
         self.rejected_commands = msg.rejected_commands
         self.actuation = msg.actuation or "command"
         self.peak_torque_nm = float(np.max(np.abs(msg.torque_nm), initial=0.0))
+        self.models[msg.revolution] = (msg.control_step, msg.response_model)
+        self.reduced_model_error = msg.reduced_model_error
+
+    def harmonics_of(self, control_step: int, reduced: bool) -> list:
+        """The harmonics of the revolutions of one control step whose fields came from the reduced model
+        (reduced=True) or from a solution (False)."""
+        return [h for h in self.harmonics if self.models.get(h.revolution, (None, ""))[0] == control_step
+                and (self.models[h.revolution][1] == "reduced") == reduced]
+
+    def used_reduced(self) -> bool:
+        return any(m == "reduced" for _, m in self.models.values())
 
 
 def _fmt_s(s: float) -> str:
@@ -149,6 +173,8 @@ def _plan(args, case_file: Path, quick: bool) -> dict:
         raise UsageError(f"--nodes: unknown {unknown}; allowed {list(NODES)}")
     if not nodes:
         raise UsageError(f"--nodes {args.nodes!r}: no node named; allowed {list(NODES)}")
+    if args.settling is None:
+        args.settling = PACED_SETTLING_REVOLUTIONS if args.pace > 0 else 1
     for flag, value, lo, hi in (("--workers", args.workers, 0, 64), ("--max-steps", args.max_steps, 0, 10000),
                                 ("--settling", args.settling, 0, 1000), ("--pace", args.pace, 0.0, 100.0), ("--noise-map-every", args.noise_map_every,
                                                                          0, 100000),
@@ -361,6 +387,8 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
     """Spin the monitor until the controller finishes (and the final noise map arrives), a fault,
     a dead node, a timeout or SIGINT; print progress meanwhile."""
     seen_status, last_beat, finished_at = 0, 0.0, None
+    waiting_check = False
+    t_loop_end = None
     outcome, detail = "running", ""
     t_ident_end = None
     reported = set()
@@ -389,6 +417,7 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
                 outcome, detail = "fault", st.message
             if st.state == ControlState.FINISHED and finished_at is None:
                 finished_at = time.perf_counter()
+                t_loop_end = elapsed
         seen_status = len(monitor.status)
         if outcome == "fault":
             break
@@ -396,7 +425,14 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
             final = monitor.status[-1]
             last_cmd = monitor.commands[-1].control_step if monitor.commands else 0
             have_map = any(m.control_step == last_cmd for m in monitor.maps)
-            if have_map or time.perf_counter() - finished_at > 60.0 or "acoustics" not in children:
+            # with the reduced model, the free-wake check of the final command too (one re-solve behind)
+            checked = not monitor.used_reduced() or bool(monitor.harmonics_of(last_cmd, reduced=False))
+            if not checked and not waiting_check:
+                waiting_check = True
+                print(f"[{_fmt_s(elapsed)}] waiting (at most {_fmt_s(CHECK_WAIT_S)}) for the free-wake check of the "
+                      f"final command (step {last_cmd})", flush=True)
+            limit = CHECK_WAIT_S if not checked else 60.0
+            if (have_map and checked) or time.perf_counter() - finished_at > limit or "acoustics" not in children:
                 outcome = "finished"
                 detail = final.message
                 break
@@ -434,7 +470,8 @@ def _supervise(monitor, executor, children, stop, timeout_s, t0, keep_going, max
         if elapsed > timeout_s:
             outcome, detail = "timeout", f"no result after {timeout_s:.0f} s"
             break
-    return {"outcome": outcome, "detail": detail, "identification_s": t_ident_end, "deaths": deaths}
+    loop_s = t_loop_end - t_ident_end if t_loop_end is not None and t_ident_end is not None else None
+    return {"outcome": outcome, "detail": detail, "identification_s": t_ident_end, "loop_s": loop_s, "deaths": deaths}
 
 
 def summarise(monitor, result, wall_s, bag) -> dict:
@@ -443,7 +480,7 @@ def summarise(monitor, result, wall_s, bag) -> dict:
     base = [h for h in monitor.harmonics if h.control_step == 0]
     last = [h for h in monitor.harmonics if h.control_step == final_cmd]
     out = {"outcome": result["outcome"], "detail": result["detail"], "wall_s": wall_s,
-           "identification_s": result["identification_s"], "control_steps": len(steps),
+           "identification_s": result["identification_s"], "loop_s": result.get("loop_s"), "control_steps": len(steps),
            "revolutions": monitor.revolution + 1, "final_control_step": final_cmd,
            "rejected_commands": int(monitor.rejected_commands),
            "nodes_died": {n: {"at_s": float(t), "exit": code} for n, (t, code) in result.get("deaths", {}).items()},
@@ -454,6 +491,14 @@ def summarise(monitor, result, wall_s, bag) -> dict:
         out["microphone"] = base[-1].names[0]
     if last:
         out["final_bvispl_db"], out["final_oaspl_db"] = last[-1].bvispl_db[0], last[-1].oaspl_db[0]
+    if monitor.used_reduced():  # the loop ran on the reduced model: its result and the free-wake check apart
+        reduced, checked = monitor.harmonics_of(final_cmd, True), monitor.harmonics_of(final_cmd, False)
+        if reduced:
+            out["final_reduced_bvispl_db"], out["final_reduced_oaspl_db"] = reduced[-1].bvispl_db[0], reduced[-1].oaspl_db[0]
+        if checked:
+            out["final_free_wake_bvispl_db"], out["final_free_wake_oaspl_db"] = checked[-1].bvispl_db[0], checked[-1].oaspl_db[0]
+            out["final_bvispl_db"], out["final_oaspl_db"] = out["final_free_wake_bvispl_db"], out["final_free_wake_oaspl_db"]
+        out["reduced_model_error"] = float(monitor.reduced_model_error)
     out["cost_history"] = [float(s.cost) for s in steps]
     kind = {"state": str, "control_step": int}
     out["steps"] = [{k: kind.get(k, float)(getattr(s, k)) for k in STEP_FIELDS} for s in steps]
@@ -490,6 +535,14 @@ def print_summary(s: dict):
         if "baseline_bvispl_db" in s:
             rows.append(("change BVISPL / OASPL", f"{s['final_bvispl_db'] - s['baseline_bvispl_db']:+.2f} / "
                                                   f"{s['final_oaspl_db'] - s['baseline_oaspl_db']:+.2f} dB"))
+    if "final_reduced_bvispl_db" in s:
+        rows.append(("final BVISPL / OASPL on the reduced model (the loop's)",
+                     f"{s['final_reduced_bvispl_db']:.2f} / {s['final_reduced_oaspl_db']:.2f} dB"))
+    if "reduced_model_error" in s:
+        check = (f"{s['final_free_wake_bvispl_db']:.2f} / {s['final_free_wake_oaspl_db']:.2f} dB"
+                 if "final_free_wake_bvispl_db" in s else "not in before the end")
+        rows.append(("free-wake check of the final command: BVISPL / OASPL", check))
+        rows.append(("reduced model's cn_m2 miss at the last free-wake check", f"{100 * s['reduced_model_error']:.2f} %"))
     if "plane_bvispl_db_max_reduction" in s:
         rows.append(("plane BVISPL max reduction / increase",
                      f"{s['plane_bvispl_db_max_reduction']:.2f} / {s['plane_bvispl_db_max_increase']:.2f} dB"))
@@ -512,6 +565,8 @@ def print_summary(s: dict):
                                                   f"{s['rotor_peak_torque_nm']:.3g} N m)"))
     if s["identification_s"] is not None:
         rows.append(("wall: identification (incl. start-up)", _fmt_s(s["identification_s"])))
+    if s.get("loop_s") is not None:
+        rows.append(("wall: closed loop (identified to finished)", _fmt_s(s["loop_s"])))
     if s["step_compute_s"]:
         rows.append(("wall: median controller step compute", f"{1e3 * float(np.median(s['step_compute_s'])):.2f} ms"))
     standard = _standard_timing()

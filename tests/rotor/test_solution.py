@@ -54,7 +54,10 @@ def test_solution_has_every_blade_state_field(solutions, case):
     names = [ln.split()[1] for ln in (root / BLADE_STATE).read_text().splitlines()
              if ln.strip() and not ln.startswith("#") and not ln.startswith("std_msgs")]
     s = solutions["full"]
-    node_fields = {"rejected_commands", "torque_nm", "actuation", "surface_revolution"}  # the rotor node's state: commands dropped, actuation in force and why, its surface message
+    # the rotor node's state: commands dropped, actuation in force and why, its surface message, the response
+    # model of the fields and its error
+    node_fields = {"rejected_commands", "torque_nm", "actuation", "surface_revolution", "response_model",
+                   "reduced_model_error"}
     assert node_fields <= set(names)
     for name in set(names) - node_fields:
         assert hasattr(s, name), name

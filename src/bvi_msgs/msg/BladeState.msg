@@ -26,3 +26,5 @@ float64[] torque_nm              # [2 x N_psi] actuator torques in force (N m; z
 uint32 rejected_commands       # /atr/torque_command messages dropped so far: authentication or the rotor's envelope
 string actuation               # why torque_nm is what it is: "command" (the last accepted command, or none yet), "ramp k/N: controller lost", "zero: controller lost" (bvi_rotor_sim.watchdog)
 uint32 surface_revolution      # the /rotor/surface_pressure revolution that carried the surface of the solution in force (its first revolution)
+string response_model          # what produced this revolution's fields: the solution's inflow model ("free_wake", "uniform", ...), or "reduced" (the reduced-order response, between a command and its free-wake solution)
+float64 reduced_model_error    # the reduced model's error for the last command whose free-wake solution came: the share of that command's cn_m2 change it missed (RMS); NaN before any

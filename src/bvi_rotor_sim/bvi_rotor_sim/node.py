@@ -17,6 +17,13 @@ the next command. Without a controller it keeps running on the last command.
 With `command_key_file` set (the launcher always sets it) only commands signed with that run's key are
 applied (bvi_ros.command_auth); the others are dropped, logged (at most one line per 10 s) and counted
 in BladeState.rejected_commands.
+Reduced model (bvi_atr_controller.reduced, with `pace` > 0 and `reduced_model`): once the controller names
+its identification database on /atr/status, the solver process fits the reduced-order response to the
+fields the workers saved for its cases. A command then moves the published fields at once, over the
+reduced model's settling revolutions (torsion transient and wake lag), to its prediction
+(BladeState.response_model "reduced"); its free-wake solution is still solved in the background, and when
+it comes the reduced model's error for that command is measured (BladeState.reduced_model_error) and, if
+the command is still in force, the free-wake revolution goes out. With pace 0 every command is solved.
 Watchdog (bvi_rotor_sim.watchdog): when the /atr/torque_command writer loses its DDS liveliness and the
 controller has not reported a normal end on /atr/status, the torques ramp to zero over
 `watchdog_ramp_revolutions` revolutions (one solve each); BladeState.actuation says which.
@@ -71,6 +78,11 @@ PARAMETERS = [
      "can command the rotor)", None),
     # Choice: 3 revolutions, the settling time the controller waits after a command (controller.yaml
     # settling_revolutions' order): the actuators do not step, and a bag shows the ramp.
+    ("reduced_model", True, "pace > 0: answer commands at once with the reduced-order response fitted to the "
+     "identification cases (their free-wake solutions follow in the background); false: every command waits for "
+     "its free-wake solution", None),
+    ("cache_dir", "", "the run's cache folder, where the workers keep the identification cases' fields; empty = "
+     "the folder of the database the controller names", None),
     ("watchdog_ramp_revolutions", 3, "when the controller is gone without a normal end, ramp the torques to "
      "zero over this many revolutions (0 = hold the last command)", (0, 1000)),
 ]
@@ -100,13 +112,33 @@ def rotor_info_fields(case, n_azimuth: int) -> dict:
 
 class RotorSolver:
     """The node's solver, run in its own process (bvi_ros.background): the periodic response to a torque law
-    through RotorResponse, the identification plant's path (None: the baseline)."""
+    through RotorResponse, the identification plant's path (None: the baseline); the reduced model."""
 
     def __init__(self, case, model: str, inflow: str):
+        self.case = case
         self.response = RotorResponse(case, model, inflow)
 
     def solve(self, torque_nm):
         return self.response.baseline if torque_nm is None else self.response.solve(torque_nm)
+
+    def reduced(self, database_stem: str, cache_dir: str):
+        """(ReducedResponse, Settling, superposition miss) from the cases of the identification database at
+        database_stem (its .json lists their case keys), whose fields the workers saved under cache_dir."""
+        import json
+        from pathlib import Path
+
+        from bvi_atr_controller.reduced import ReducedResponse, Settling, case_fields_folder, load_case_fields, \
+            torsion_floquet_multiplier
+        from bvi_rotor_sim.torsion_only import torsion_operator
+        stem = Path(database_stem)
+        keys = json.loads(stem.with_suffix(".json").read_text())["keys"]
+        folder = case_fields_folder(cache_dir or stem.parent.parent)
+        cases = load_case_fields([folder / f"{k}.npz" for k in keys])
+        model = ReducedResponse.fit([(u, f) for u, f in cases if np.count_nonzero(u) <= 1])
+        combined = [(u, f) for u, f in cases if np.count_nonzero(u) > 1]
+        miss = [row["cn_m2"] for row in model.errors(combined)]
+        settling = Settling(torsion_floquet_multiplier(torsion_operator(self.case, self.response.baseline)))
+        return model, settling, float(np.sqrt(np.mean(np.square(miss)))) if miss else float("nan")
 
 
 class RotorSimNode:
@@ -133,8 +165,7 @@ class RotorSimNode:
         self.node.create_subscription(T("AtrCommand"), "/atr/torque_command", self._on_command,
                                       topic_qos("/atr/torque_command"), event_callbacks=SubscriptionEventCallbacks(
                                           liveliness=self._on_command_writers))
-        self.node.create_subscription(T("ControlStatus"), "/atr/status",
-                                      lambda m: self.watchdog.status(m.state), topic_qos("/atr/status"))
+        self.node.create_subscription(T("ControlStatus"), "/atr/status", self._on_status, topic_qos("/atr/status"))
         self.verifier = None
         if self.p["command_key_file"]:
             try:
@@ -154,6 +185,14 @@ class RotorSimNode:
         self.wall_s = 0.0  # solve wall time of the solution in force
         self._ramp_note = ""
         self._surface_revolution = 0  # revolution of the first surface message of the solution in force
+        self.reduced = self.settling = None  # the reduced model and its settling law, once fitted
+        self._reduced_wanted = ""  # database stem to fit the reduced model to (from /atr/status)
+        self._reduced_tried = set()
+        self.transition = None  # a command moving the fields: dict(prev, target, n, n_settle)
+        self._predicted = {}  # control step -> the reduced model's fields for it (until its free-wake check)
+        self._check_wanted = None  # (control step, torque) of the newest command applied by the reduced model
+        self.response_model = self.p["inflow"]
+        self.reduced_error = float("nan")
         self._fresh = False
         self._published = 0
         self.revolution = 0
@@ -164,7 +203,8 @@ class RotorSimNode:
         # /diagnostics: revolution rate and jitter against the paced period (pace 0: revolution_period_s, or
         # idle_period_s), late revolutions, solve times
         self.timing = TimingStats(deadline_s=self.pacer.period_s if self.pacer else (self.p["revolution_period_s"] or None))
-        self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=self.pacer.values if self.pacer else None)
+        self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=lambda: {
+            **(self.pacer.values() if self.pacer else {}), "reduced_model_error": self.reduced_error})
 
     def _on_command(self, msg):
         if self.verifier is not None:
@@ -177,6 +217,12 @@ class RotorSimNode:
                 return
         if self.pending is None or msg.control_step >= self.pending.control_step:
             self.pending = msg
+
+    def _on_status(self, msg):
+        self.watchdog.status(msg.state)
+        if (msg.database and self.pacer is not None and self.p["reduced_model"] and self.reduced is None
+                and msg.database not in self._reduced_tried):
+            self._reduced_wanted = msg.database
 
     def _on_command_writers(self, info):
         self.watchdog.liveliness(info.alive_count, time.monotonic())
@@ -202,7 +248,13 @@ class RotorSimNode:
             return False
         kind, step, torque = self.job
         self.job = None
+        if kind == "reduced":
+            self._adopt_reduced(out)
+            return True
         self.timing.compute(out.wall_s)
+        if kind == "check":
+            self._checked(step, out)
+            return True
         why = ""
         if not out.ok:
             why = (f"the solve ran past envelope.max_solve_wall_s {self.case.envelope.max_solve_wall_s:g} s"
@@ -219,6 +271,7 @@ class RotorSimNode:
             self.failed = why
             return True
         self.solution, self.wall_s = out.value, out.wall_s
+        self.response_model, self.transition = self.p["inflow"], None
         if kind in ("command", "ramp"):
             self.step, self.torque_nm = step, torque
         if kind == "ramp":
@@ -231,8 +284,94 @@ class RotorSimNode:
                   f"{out.value.thrust_n:.1f} N, {out.wall_s:.2f} s")
         return True
 
+    def _adopt_reduced(self, out):
+        stem, self._reduced_wanted = self._reduced_wanted, ""
+        self._reduced_tried.add(stem)
+        if not out.ok:
+            self.node.get_logger().warning(f"no reduced model from {stem}: {out.error}; every command waits for "
+                                           "its free-wake solution")
+            return
+        self.reduced, self.settling, miss = out.value
+        self._log(f"reduced model ready ({out.wall_s:.1f} s): superposition miss on the combined cases {100 * miss:.2f} % "
+                  f"of their cn_m2 change; torsion transient x{self.settling.torsion_multiplier:.3g} per revolution, wake "
+                  f"lag {self.settling.wake_lag_revolutions:g} revolution: 99 % settled after "
+                  f"{self.settling.revolutions_to(0.99)} revolutions")
+
+    def _apply_reduced(self):
+        """A new command through the reduced model: the fields start moving now; its free-wake solution is
+        queued for the solver (the newest command only). False when the reduced model cannot take it."""
+        msg = self.pending
+        u = np.asarray(msg.u_rad, dtype=float)
+        if u.size != self.reduced.n_inputs:
+            return False
+        self.pending = None
+        torque = self._check(msg)
+        if torque is None:
+            return True
+        from bvi_atr_controller.reduced import fields_of, with_fields
+        target = self.reduced.predict(u)
+        why = solution_violation(self.case, self.uncontrolled, with_fields(self.uncontrolled, target))
+        if why:
+            self.rejected_commands += 1
+            self.node.get_logger().error(f"/atr/torque_command step {msg.control_step} refused ({self.case.source}): "
+                                         f"its reduced-model response: {why}; the previous command stays in force")
+            return True
+        self.watchdog.command_applied()
+        prev = fields_of(self.solution)
+        self.transition = dict(prev=prev, target=target, n=0, n_settle=self.settling.revolutions_to(0.99))
+        self._predicted = {k: v for k, v in self._predicted.items() if k == self.step}  # the one in check, if any
+        self._predicted[int(msg.control_step)] = target
+        self.step, self.torque_nm, self.actuation = int(msg.control_step), torque, "command"
+        self._check_wanted = (self.step, torque)
+        self._log(f"revolution {self.revolution}: control step {self.step} through the reduced model "
+                  f"(settles over {self.transition['n_settle']} revolutions; free-wake check queued)")
+        return True
+
+    def _advance_transition(self):
+        """The fields of the next revolution of a command moving through the reduced model."""
+        from bvi_atr_controller.reduced import blend, with_fields
+        tr = self.transition
+        tr["n"] += 1
+        settled = 1.0 if tr["n"] >= tr["n_settle"] else self.settling.settled(tr["n"])
+        self.solution = with_fields(self.uncontrolled, blend(tr["prev"], tr["target"], settled))
+        self.response_model, self.wall_s, self._fresh = "reduced", 0.0, True
+        if tr["n"] >= tr["n_settle"]:
+            self.transition = None
+
+    def _checked(self, step: int, out):
+        """A free-wake solution of a command applied through the reduced model: the model's error for it;
+        published if the command is still in force (and has settled)."""
+        target = self._predicted.pop(step, None)
+        if not out.ok:
+            self.node.get_logger().error(f"check of control step {step} on its {self.p['inflow']} solution: {out.error}")
+            return
+        hf = out.value
+        if target is not None:
+            change = np.asarray(hf.cn_m2) - np.asarray(self.uncontrolled.cn_m2)
+            miss = target["cn_m2"] - np.asarray(hf.cn_m2)
+            rms_change = float(np.sqrt(np.mean(change ** 2)))
+            self.reduced_error = float(np.sqrt(np.mean(miss ** 2)) / rms_change) if rms_change > 0 else float("nan")
+        why = solution_violation(self.case, self.uncontrolled, hf)
+        self._log(f"check of control step {step} on its {self.p['inflow']} solution ({out.wall_s:.1f} s): the reduced "
+                  f"model missed {100 * self.reduced_error:.2f} % of its cn_m2 change" + (f"; {why}" if why else ""))
+        if step == self.step and self.transition is None and not why:
+            self.solution, self.wall_s, self._fresh = hf, out.wall_s, True
+            self.response_model = self.p["inflow"]
+            self._published = 0
+
     def _start_next(self):
-        """With the solver idle: solve the newest command, or the watchdog's next ramp revolution."""
+        """With the solver idle: fit the reduced model once the controller named its database, the free-wake
+        check of the newest command the reduced model applied, solve the newest command, or the watchdog's
+        next ramp revolution."""
+        if self._reduced_wanted:
+            self.job = ("reduced", self.step, None)
+            self.solver.submit("reduced", "reduced", self._reduced_wanted, self.p["cache_dir"])
+            return
+        if self._check_wanted is not None:
+            step, torque = self._check_wanted
+            self._check_wanted = None
+            self._submit("check", step, torque, budget_s=self.case.envelope.max_solve_wall_s)
+            return
         if self.pending is not None and self.pending.control_step != self.step:
             msg, self.pending = self.pending, None
             torque = self._check(msg)
@@ -297,6 +436,7 @@ class RotorSimNode:
                      model=self.model, n_azimuth=solution.azimuth_rad.size, n_radial=solution.radius_m.size,
                      n_torsion_modes=np.asarray(solution.torsion_modal).shape[1], solve_wall_s=wall_s,
                      rejected_commands=self.rejected_commands, actuation=self.actuation,
+                     response_model=self.response_model, reduced_model_error=self.reduced_error,
                      torque_nm=np.zeros((2, self.case.discretisation.n_azimuth)) if self.torque_nm is None else self.torque_nm)
         surface = getattr(solution, "surface", None)
         fresh = self._fresh
@@ -375,9 +515,13 @@ class RotorSimNode:
             spin(0.0)
             self.failed = ""
             self._collect()
+            if self.reduced is not None and self.pending is not None and self.pending.control_step != self.step:
+                self._apply_reduced()
             if self.job is None:
                 self._start_next()
             if self._due():
+                if self.transition is not None:
+                    self._advance_transition()
                 self._publish(self.solution, self.wall_s)
                 idle = self._published >= self.p["idle_after_revolutions"]
                 if self.pacer is not None:
