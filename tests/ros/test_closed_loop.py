@@ -117,3 +117,20 @@ def test_quick_demo_timing_on_diagnostics(demo):
     paths = {c.entity_path for c in RrdReader(rrd).stream().to_chunks()}
     for node in ("bvi_rotor_sim", "bvi_acoustics", "bvi_atr_controller"):
         assert f"/timing/{node}/rate_hz" in paths, sorted(p for p in paths if p.startswith("/timing"))
+
+
+def test_quick_demo_runs_on_the_reduced_model_and_checks_it(demo):
+    """The paced demo answers its commands through the reduced model fitted to the identification cases, and
+    the free-wake check of its final command (a u the model was not fitted to) agrees with it: z at the
+    controller microphone within 1 dB (issue's criterion; measured 2026-12-18 on this case: 0.01 dB), cn_m2
+    change missed under 10 % (measured 0.01 %)."""
+    s = json.loads((demo["bag"] / "summary.json").read_text())
+    assert "reduced model ready" in demo["out"], demo["out"][-3000:]
+    for key in ("final_reduced_bvispl_db", "final_free_wake_bvispl_db", "reduced_model_error", "loop_s"):
+        assert key in s, sorted(s)
+    assert abs(s["final_reduced_bvispl_db"] - s["final_free_wake_bvispl_db"]) < 1.0, s
+    assert abs(s["final_reduced_oaspl_db"] - s["final_free_wake_oaspl_db"]) < 1.0, s
+    assert 0.0 < s["reduced_model_error"] < 0.1, s
+    from bvi_cli.recorder import read_bag
+    models = {msg.response_model for _, _, msg in read_bag(demo["bag"], topics=["/rotor/blade_state"])}
+    assert models == {"free_wake", "reduced"}, models

@@ -49,7 +49,9 @@ PARAMETERS = [
 # Choice: the mapper compiles at the node's priority (its first map is then ready about when the first surface
 # is), and maps at nice 5, below the microphones, which the controller waits on
 MAPPER_NICE = 5
-KEEP_SURFACES = 4  # microphone results kept by surface revolution (a revolution names a recent surface)
+# Choice: 8 distinct surfaces, above the 5 a paced rotor sends over one command's reduced-model settling
+KEEP_SURFACES = 8  # microphone results kept by surface revolution (a revolution names a recent surface)
+TAKE_AT_ONCE = 1000  # messages taken from the readers per pass, at most (all that are there, in practice)
 KEEP_WAITING_REVOLUTIONS = 200  # blade-state revolutions waiting for their surface, at most (oldest dropped)
 
 
@@ -130,6 +132,7 @@ class AcousticsNode:
         state_qos.depth = KEEP_WAITING_REVOLUTIONS
         self.sub_state = self.node.create_subscription(T("BladeState"), "/rotor/blade_state", self._on_state, state_qos)
         self.pending = []  # (surface message, DDS source timestamp ns)
+        self._received = 0  # messages the callbacks took
         self.pending_states = []  # (revolution, control_step, surface_revolution, stamp, DDS source timestamp ns)
         # /diagnostics: compute per new surface, and wall latency from the rotor's publication of a revolution
         # (its blade state or surface) to the publication of its harmonics; ticks are answered revolutions
@@ -156,9 +159,11 @@ class AcousticsNode:
                                                               self.p["n_samples"] or None), nice=0)
 
     def _on_surface(self, msg, info):
+        self._received += 1
         self.pending.append((msg, info["source_timestamp"]))  # processed in run(), outside the callback, in order
 
     def _on_state(self, msg, info):
+        self._received += 1
         self.pending_states.append((msg.revolution, msg.control_step, msg.surface_revolution, msg.header.stamp,
                                     info["source_timestamp"]))
 
@@ -333,6 +338,13 @@ class AcousticsNode:
             try:
                 while not stop.is_set() and rclpy.ok():
                     executor.spin_once(timeout_sec=0.01 if self._map_job else 0.05)
+                    # every message already there, before the drain: one spin takes one, and a drain per message
+                    # would let the readers overflow behind a burst of new surfaces
+                    for _ in range(TAKE_AT_ONCE):
+                        before = self._received
+                        executor.spin_once(timeout_sec=0.0)
+                        if self._received == before:
+                            break
                     if (self.pending or self.pending_states) and self.info is not None:
                         self._drain(stop)
                     self._map()

@@ -47,7 +47,9 @@ class CaseEvaluator:
         from .config import load_config
         from .driver import build_plant
         cfg = load_config(config_file, parse_overrides(config_overrides))
-        self.evaluate = build_plant(plant, cfg, case_file, need_inverse=False)[0]
+        plant = build_plant(plant, cfg, case_file, need_inverse=False)[0]
+        # the rotor plant's evaluate gives its PlantOutput (z, levels, the solution); the synthetic plant is z only
+        self.evaluate = getattr(plant, "evaluate", plant)
 
     def case(self, u_rad, fields_path=None):
         """(z_db, bvispl_db, oaspl_db) of one input; with fields_path, the solution's fields saved there

@@ -346,14 +346,19 @@ class RotorSimNode:
             self.node.get_logger().error(f"check of control step {step} on its {self.p['inflow']} solution: {out.error}")
             return
         hf = out.value
+        note = "no reduced prediction kept for it"
         if target is not None:
             change = np.asarray(hf.cn_m2) - np.asarray(self.uncontrolled.cn_m2)
             miss = target["cn_m2"] - np.asarray(hf.cn_m2)
             rms_change = float(np.sqrt(np.mean(change ** 2)))
-            self.reduced_error = float(np.sqrt(np.mean(miss ** 2)) / rms_change) if rms_change > 0 else float("nan")
+            if rms_change > 0:  # u = 0 (the controller's first measurement) changes nothing: no error to measure
+                self.reduced_error = float(np.sqrt(np.mean(miss ** 2)) / rms_change)
+                note = f"the reduced model missed {100 * self.reduced_error:.2f} % of its cn_m2 change"
+            else:
+                note = "it does not change cn_m2 (nothing for the reduced model to miss)"
         why = solution_violation(self.case, self.uncontrolled, hf)
-        self._log(f"check of control step {step} on its {self.p['inflow']} solution ({out.wall_s:.1f} s): the reduced "
-                  f"model missed {100 * self.reduced_error:.2f} % of its cn_m2 change" + (f"; {why}" if why else ""))
+        self._log(f"check of control step {step} on its {self.p['inflow']} solution ({out.wall_s:.1f} s): {note}"
+                  + (f"; {why}" if why else ""))
         if step == self.step and self.transition is None and not why:
             self.solution, self.wall_s, self._fresh = hf, out.wall_s, True
             self.response_model = self.p["inflow"]
