@@ -18,9 +18,9 @@ from bvi_atr_controller import worker_node
 
 
 class SlowEvaluator(worker_node.CaseEvaluator):
-    def case(self, u_rad):
+    def case(self, u_rad, fields_path=None):
         time.sleep(3600.0)
-        return super().case(u_rad)
+        return super().case(u_rad, fields_path)
 
 
 class Vanishing(worker_node.WorkerNode):
