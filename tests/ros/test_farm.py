@@ -68,6 +68,7 @@ def test_vanished_worker_case_is_retried(tmp_path, ros_env, mode):
     assert f"vanishing ({mode}) during case" in vlog.read_text()
     assert "vanished during case" in farmed.stdout and "retrying it elsewhere" in farmed.stdout
     serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
+    assert serial.returncode == 0, serial.stderr
     assert _same(tmp_path / "farmed", tmp_path / "serial")
 
 
@@ -85,6 +86,7 @@ def test_a_case_past_its_timeout_is_cancelled_on_its_worker_and_retried(tmp_path
     assert farmed.returncode == 0, farmed.stdout + farmed.stderr
     assert "s1 timed out during case" in farmed.stdout and "retrying it elsewhere" in farmed.stdout
     serial = _farm(tmp_path, ros_env, tmp_path / "serial", ["--serial"])
+    assert serial.returncode == 0, serial.stderr
     assert _same(tmp_path / "farmed", tmp_path / "serial")
 
 
