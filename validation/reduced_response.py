@@ -7,11 +7,13 @@ single-input cases, and prints for each combined case (held out) the z error at 
 and the share of the cn_m2 change the model misses; also the settling dynamics (the torsion Floquet
 multiplier of the only-torsion model and the wake lag). Writes the numbers to --out (JSON).
 
-    .venv/bin/python validation/reduced_response.py [--case FILE] [--quick] [--out FILE]
+    .venv/bin/python validation/reduced_response.py [--case FILE] [--quick] [--amplitudes-deg A ...]
+        [--n-combined N] [--out FILE]
         --quick: the coarse case and the quick demo's design (each input alone at +-0.2 deg, 2 combined cases)
 """
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -29,12 +31,22 @@ def main(argv=None) -> int:
     from bvi_atr_controller.reduced import ReducedResponse, Settling, fields_of, held_out_z_errors, \
         torsion_floquet_multiplier
     from bvi_cli.launch import COARSE_CASE, DEFAULT_CASE, QUICK_CONTROLLER_OVERRIDES
+    from bvi_rotor_sim.baseline_cache import CACHE_ENV
+    os.environ.setdefault(CACHE_ENV, str(ROOT / "cache" / "baselines"))  # the baseline the demo's nodes share
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", help="rotor case YAML (default: the default case; --quick: the coarse case)")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--amplitudes-deg", type=float, nargs="+", help="design: each input alone at +- these "
+                    "(default: the controller config's, or the quick design's with --quick)")
+    ap.add_argument("--n-combined", type=int, help="design: combined (held-out) cases")
     ap.add_argument("--out", default=str(ROOT / "cache" / "reduced_response.json"))
     a = ap.parse_args(argv)
-    cfg = load_config(None, QUICK_CONTROLLER_OVERRIDES if a.quick else None)
+    overrides = dict(QUICK_CONTROLLER_OVERRIDES) if a.quick else {}
+    if a.amplitudes_deg:
+        overrides["identification.amplitudes_deg"] = a.amplitudes_deg
+    if a.n_combined is not None:
+        overrides["identification.n_combined"] = a.n_combined
+    cfg = load_config(None, overrides or None)
     plant = RotorPlant.from_case_file(a.case or (COARSE_CASE if a.quick else DEFAULT_CASE), cfg)
     cases = cfg.design.cases()
     t0 = time.perf_counter()
@@ -56,7 +68,8 @@ def main(argv=None) -> int:
           f"wake lag {settling.wake_lag_revolutions:g} revolution(s): 99 % settled after "
           f"{settling.revolutions_to(0.99)} revolutions")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(a.out).write_text(json.dumps(dict(case=str(plant.case.source), n_cases=len(cases), held_out=rows,
+    Path(a.out).write_text(json.dumps(dict(case=str(plant.case.source), design=cfg.design.to_dict(),
+                                           n_cases=len(cases), held_out=rows,
                                            z_rms_db=z_rms, torsion_multiplier=rho,
                                            wake_lag_revolutions=settling.wake_lag_revolutions,
                                            revolutions_to_99=settling.revolutions_to(0.99),
