@@ -51,8 +51,9 @@ class Loop(InProcessNode):
         T = lambda n: message_class(f"bvi_msgs/msg/{n}")
         self.T = T
         self.states = []
-        self.node.create_subscription(T("BladeState"), "/rotor/blade_state", self.states.append,
-                                      topic_qos("/rotor/blade_state"))
+        deep = topic_qos("/rotor/blade_state")
+        deep.depth = 1000  # a busy test process must not lose revolutions from its reader's history
+        self.node.create_subscription(T("BladeState"), "/rotor/blade_state", self.states.append, deep)
         self.status = self.node.create_publisher(T("ControlStatus"), "/atr/status", topic_qos("/atr/status"))
         self.command = self.node.create_publisher(T("AtrCommand"), "/atr/torque_command",
                                                   topic_qos("/atr/torque_command"))
