@@ -1,6 +1,6 @@
 """The reduced-order response (bvi_atr_controller.reduced): the per-input quadratic fit recovers fields
 that are exactly of its form and measures what they are not (a cross term), the torsion Floquet
-multiplier matches a damped oscillator's analytic decay, the settling law's bounds, and the storage."""
+multiplier matches a damped oscillator's analytic decay, the settling law's bounds, and the case files."""
 import dataclasses
 from types import SimpleNamespace
 
@@ -117,12 +117,3 @@ def test_case_fields_roundtrip_and_with_fields(tmp_path):
     assert sol.thrust_n == 3300.0  # the original is untouched
     with pytest.raises(ReducedModelError, match="no fields saved"):
         load_case_fields([tmp_path / "missing.npz"])
-
-
-def test_model_save_load(tmp_path):
-    a, b = _coefficients(np.random.default_rng(4))
-    model = ReducedResponse.fit([(c.u_rad, _fields(c.u_rad, a, b)) for c in DatabaseDesign().cases()])
-    back = ReducedResponse.load(model.save(tmp_path / "rom.npz"))
-    u = np.full(8, np.deg2rad(0.1))
-    for k, v in model.predict(u).items():
-        np.testing.assert_array_equal(back.predict(u)[k], v)

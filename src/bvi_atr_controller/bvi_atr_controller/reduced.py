@@ -17,7 +17,6 @@ It lives with the identification, whose cases are its data, outside the plant ch
 databases (PLANT_CHAIN): it changes no case's result. No ROS here.
 """
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
@@ -100,25 +99,23 @@ class ReducedResponse:
     linear: dict  # name -> (n_u, *shape)
     quadratic: dict  # name -> (n_u, *shape)
     n_inputs: int
-    fit_rms: dict = dataclasses.field(default_factory=dict)  # name -> RMS residual of the single-input fits
 
     @classmethod
-    def fit(cls, cases, base_fields=None) -> "ReducedResponse":
-        """From [(u, fields)]: the u = 0 case (or base_fields) and, per input, at least two single-input
-        cases at distinct amplitudes; combined cases (several inputs at once) are not used."""
+    def fit(cls, cases) -> "ReducedResponse":
+        """From [(u, fields)]: the u = 0 case and, per input, at least two single-input cases at distinct
+        amplitudes; combined cases (several inputs at once) are not used."""
         if not cases:
             raise ReducedModelError("no cases")
         n_u = np.asarray(cases[0][0]).size
         zero = [f for u, f in cases if not np.any(u)]
-        base = base_fields if base_fields is not None else (zero[0] if zero else None)
-        if base is None:
-            raise ReducedModelError("no u = 0 case among the cases, and no base fields given")
+        if not zero:
+            raise ReducedModelError("no u = 0 case among the cases")
+        base = zero[0]
         names = sorted(base)
-        linear, quadratic, rms = {}, {}, {}
+        linear, quadratic = {}, {}
         for name in names:
             linear[name] = np.zeros((n_u,) + np.shape(base[name]))
             quadratic[name] = np.zeros_like(linear[name])
-            rms[name] = 0.0
         for j in range(n_u):
             single = [(float(u[j]), f) for u, f in cases
                       if np.asarray(u).size == n_u and u[j] != 0 and np.count_nonzero(u) == 1]
@@ -135,9 +132,7 @@ class ReducedResponse:
                     raise ReducedModelError(f"field {name}: missing or of another shape in a case ({exc})") from None
                 coef = np.tensordot(pinv, d, axes=1)
                 linear[name][j], quadratic[name][j] = coef[0], coef[1]
-                resid = d - np.tensordot(basis, coef, axes=1)
-                rms[name] = max(rms[name], float(np.sqrt(np.mean(resid ** 2))))
-        return cls({k: np.asarray(base[k], float) for k in names}, linear, quadratic, n_u, rms)
+        return cls({k: np.asarray(base[k], float) for k in names}, linear, quadratic, n_u)
 
     def predict(self, u_rad) -> dict:
         u = np.asarray(u_rad, dtype=float).reshape(-1)
@@ -158,25 +153,6 @@ class ReducedResponse:
                 row[k] = float(miss / change) if change > 0 else float("nan")
             out.append(row)
         return out
-
-    def save(self, path) -> Path:
-        path = Path(path)
-        arrays = {f"base/{k}": v for k, v in self.base.items()}
-        arrays.update({f"linear/{k}": v for k, v in self.linear.items()})
-        arrays.update({f"quadratic/{k}": v for k, v in self.quadratic.items()})
-        np.savez(path, meta=np.array(json.dumps({"n_inputs": self.n_inputs, "fit_rms": self.fit_rms})), **arrays)
-        return path
-
-    @classmethod
-    def load(cls, path) -> "ReducedResponse":
-        with np.load(Path(path)) as data:
-            meta = json.loads(str(data["meta"]))
-            parts = {"base": {}, "linear": {}, "quadratic": {}}
-            for key in data.files:
-                if "/" in key:
-                    part, name = key.split("/", 1)
-                    parts[part][name] = np.asarray(data[key], float)
-        return cls(parts["base"], parts["linear"], parts["quadratic"], meta["n_inputs"], meta["fit_rms"])
 
 
 def held_out_z_errors(model: ReducedResponse, plant, held_out) -> list:
