@@ -12,7 +12,9 @@ from bvi_atr_controller.synthetic import QuadraticPlant
 
 def test_defaults_are_the_paper_choices():
     cfg = load_config()
-    assert (cfg.window.start_deg, cfg.window.end_deg, cfg.window.harmonics) == (260.0, 320.0, (4, 5))
+    (window,) = cfg.window.windows
+    assert (window.start_deg, window.end_deg, window.harmonics) == (260.0, 320.0, (4, 5))
+    assert cfg.microphones == ("controller_mic",) and cfg.z_labels()[0] == "controller_mic.bpf6"
     assert cfg.n_outputs == 12 and cfg.degree == 2 and cfg.window.n_controls == 8
     assert len(cfg.design.cases()) == 1 + 8 * 2 * 2 + 4
     # beyond the paper (its Sec. 5 outlook): trust-region step control and the adaptive T, each switchable
@@ -29,7 +31,12 @@ def test_defaults_are_the_paper_choices():
     ("identification.degree", 9, "identification.degree=9 out of range"),
     ("plant.model", "rigid", "plant.model='rigid'"),
     ("outputs.bpf_harmonics", [17, 6], "need [first, last]"),
-    ("window.end_deg", 260.0, "width must be in (0, 360)"),
+    ("windows.0.end_deg", 260.0, "width must be in (0, 360)"),
+    ("windows.0.harmonics", [0], "windows.0.harmonics=[0] out of range"),
+    ("outputs.microphones", ["nose_mic"], "outputs.microphones=['nose_mic']: ['nose_mic'] not in the observer file"),
+    ("outputs.microphones", [], "outputs.microphones=[]: need a list of distinct microphone names"),
+    ("weights.microphone_weights", [1.0, 1.0], "weights.microphone_weights=[1.0, 1.0]: need 1 values"),
+    ("weights.wz_per_db2", [1.0, 2.0], "weights.wz_per_db2 has 2 values: need 1 or 12"),
     ("trust_region.step_control", "halving", "trust_region.step_control='halving'"),
     ("trust_region.initial_radius_deg", 2.0, "trust_region.initial_radius_deg=2: allowed (0, max_radius_deg=1]"),
     ("trust_region.accept_ratio", 0.5, "need 0 <= accept <= shrink < expand < 1"),

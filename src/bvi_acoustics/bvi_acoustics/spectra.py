@@ -82,3 +82,10 @@ def controller_outputs(spl_db_row, harmonics, z_harmonics=CONTROLLER_HARMONICS):
     if missing:
         raise ValueError(f"controller_outputs: BPF harmonics {missing} missing (have {h[0]}..{h[-1]})")
     return np.array([spl[h.index(k)] for k in want])
+
+
+def stacked_outputs(spl_db, harmonics, z_harmonics=CONTROLLER_HARMONICS):
+    """z of several microphones: controller_outputs of each row of spl_db ((N_h,) or (N_m, N_h)), concatenated
+    in row order (a controller that weighs several microphones)."""
+    rows = np.atleast_2d(np.asarray(spl_db, dtype=float))
+    return np.concatenate([controller_outputs(row, harmonics, z_harmonics) for row in rows])

@@ -7,13 +7,15 @@ import yaml
 
 from .adaptive import GRADIENT_UPDATES, AdaptiveError, RlsSettings
 from .database import DatabaseDesign
-from .harmonics import HarmonicsError, WindowSpec
+from .harmonics import ControlLayout, HarmonicsError, WindowSpec
 from .safety import SafetyError, SafetyLimits
 from .trust_region import TrustRegion, TrustRegionError
 
 # Keys of earlier configs that no longer mean anything: refused by name, so a stale file is not half-applied.
 RETIRED_KEYS = {"safety.max_cost_increase": "the step control is trust_region.* (step acceptance on the predicted J)",
                 "safety.max_halvings": "the step control is trust_region.* (step acceptance on the predicted J)"}
+RETIRED_SECTIONS = {"window": "the control windows are a list, windows: [{label, start_deg, end_deg, harmonics, "
+                              "n_coordinates}, ...]"}
 
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config" / "controller.yaml"
 
@@ -24,7 +26,7 @@ class ConfigError(ValueError):
 
 @dataclass
 class ControllerConfig:
-    window: WindowSpec
+    window: ControlLayout  # the control windows (one: the paper's retreating side)
     z_harmonics: tuple  # (first, last) BPF harmonic of z
     wz: np.ndarray  # scalar or diagonal
     wu: np.ndarray
@@ -42,18 +44,41 @@ class ControllerConfig:
     trust_region: TrustRegion = None  # None: the paper's unbounded Eq. (6) step
     gradient_update: str = "fixed"  # fixed: the identified T (the paper); rls: adaptive.AdaptiveGradient
     rls: RlsSettings = RlsSettings()
+    microphones: tuple = ("controller_mic",)  # z = the BPF harmonics of each, concatenated in this order
+    microphone_weights: tuple = (1.0,)  # one per microphone: scales its block of Wz
+
+    @property
+    def n_harmonics(self) -> int:
+        return self.z_harmonics[1] - self.z_harmonics[0] + 1
 
     @property
     def n_outputs(self) -> int:
-        return self.z_harmonics[1] - self.z_harmonics[0] + 1
+        return len(self.microphones) * self.n_harmonics
+
+    def z_labels(self) -> list:
+        """One per entry of z: "<microphone>.bpf<k>"."""
+        return [f"{m}.bpf{k}" for m in self.microphones for k in range(self.z_harmonics[0], self.z_harmonics[1] + 1)]
+
+    def wz_diagonal(self) -> np.ndarray:
+        """Wz's diagonal: weights.wz_per_db2 (scalar or one per entry of z) times each microphone's weight."""
+        if self.wz.size not in (1, self.n_outputs):
+            raise ConfigError(f"{self.source}: weights.wz_per_db2 has {self.wz.size} values: need 1 or {self.n_outputs} "
+                              f"({len(self.microphones)} microphones x {self.n_harmonics} harmonics)")
+        base = np.broadcast_to(self.wz.astype(float).reshape(-1), (self.n_outputs,))
+        return base * np.repeat(np.asarray(self.microphone_weights, dtype=float), self.n_harmonics)
 
 
-def _get(d, dotted, path, kind=float, lo=None, hi=None):
+def _get(d, dotted, path, kind=float, lo=None, hi=None, default=None):
     node = d
     for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            node = node[int(part)]
+        elif isinstance(node, dict) and part in node:
+            node = node[part]
+        elif default is not None:
+            return default
+        else:
             raise ConfigError(f"{path}: missing key {dotted}")
-        node = node[part]
     try:
         if kind is list:
             val = [float(v) for v in (node if isinstance(node, (list, tuple)) else [node])]
@@ -74,14 +99,21 @@ def apply_dotted(d: dict, overrides: dict, where: str, what: str = "override", e
     for dotted, value in (overrides or {}).items():
         node = d
         *parents, leaf = str(dotted).split(".")
-        for part in parents:
-            if not isinstance(node.get(part), dict):
+        for part in parents:  # a number indexes a list ("windows.0.end_deg")
+            child = _child(node, part)
+            if not isinstance(child, (dict, list)):
                 raise error(f"{where}: {what} key {dotted!r}: '{part}' is not a section")
-            node = node[part]
-        if leaf not in node:
+            node = child
+        if _child(node, leaf) is None:
             raise error(f"{where}: {what} key {dotted!r}: no such key")
-        node[leaf] = value
+        node[int(leaf) if isinstance(node, list) else leaf] = value
     return d
+
+
+def _child(node, part):
+    if isinstance(node, list):
+        return node[int(part)] if part.isdigit() and int(part) < len(node) else None
+    return node.get(part) if isinstance(node, dict) else None
 
 
 def load_config(path=None, overrides: dict = None) -> ControllerConfig:
@@ -100,16 +132,16 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
         section, key = dotted.split(".")
         if isinstance(d.get(section), dict) and key in d[section]:
             raise ConfigError(f"{path}: {dotted} is no longer read: {why}; remove it")
+    for section, why in RETIRED_SECTIONS.items():
+        if section in d:
+            raise ConfigError(f"{path}: section '{section}' is no longer read: {why}")
     g = lambda *a, **k: _get(d, *a, path=path, **k)  # noqa: E731
-    try:
-        window = WindowSpec(g("window.start_deg", lo=0, hi=360), g("window.end_deg", lo=0, hi=360),
-                            tuple(int(k) for k in g("window.harmonics", kind=list, lo=1, hi=50)),
-                            g("window.n_coordinates", kind=int, lo=1, hi=6))
-    except HarmonicsError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+    window = _windows(d, path, g)
     zh = g("outputs.bpf_harmonics", kind=list, lo=1, hi=200)
     if len(zh) != 2 or zh[1] < zh[0]:
         raise ConfigError(f"{path}: outputs.bpf_harmonics={zh}: need [first, last] with last >= first")
+    observers_file = _observers_file(d, path)
+    microphones, mic_weights = _microphones(d, path, g, observers_file)
     try:
         limits = SafetyLimits(np.deg2rad(g("safety.max_twist_deg", lo=0)), g("safety.max_torque_nm", lo=0))
     except SafetyError as exc:
@@ -137,13 +169,53 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
     model = g("plant.model", kind=str)
     if model not in ("full", "torsion_only"):
         raise ConfigError(f"{path}: plant.model={model!r}: allowed 'full', 'torsion_only'")
-    return ControllerConfig(
+    cfg = ControllerConfig(
         window, (int(zh[0]), int(zh[1])), np.asarray(g("weights.wz_per_db2", kind=list, lo=0)),
         np.asarray(g("weights.wu_per_rad2", kind=list, lo=0)), g("convergence.du_tol_rad", lo=1e-15),
         g("convergence.dj_tol_rel", lo=1e-15), g("convergence.max_steps", kind=int, lo=1, hi=10000), limits,
         g("identification.degree", kind=int, lo=1, hi=6), design, Path(g("identification.database", kind=str)),
         bool(g("inverse.include_baseline_residual", kind=bool)), model, str(path),
-        _observers_file(d, path), trust if step_control == "trust_region" else None, update, rls)
+        observers_file, trust if step_control == "trust_region" else None, update, rls, microphones, mic_weights)
+    cfg.wz_diagonal()  # checks the weights' length against z
+    return cfg
+
+
+def _windows(d, path, g) -> ControlLayout:
+    """windows: a non-empty list of {label, start_deg, end_deg, harmonics, n_coordinates}."""
+    ws = d.get("windows")
+    if not isinstance(ws, list) or not ws or not all(isinstance(w, dict) for w in ws):
+        raise ConfigError(f"{path}: windows={ws!r}: need a non-empty list of windows "
+                          "({label, start_deg, end_deg, harmonics, n_coordinates})")
+    try:
+        specs = tuple(WindowSpec(g(f"windows.{i}.start_deg", lo=0, hi=360), g(f"windows.{i}.end_deg", lo=0, hi=360),
+                                 tuple(int(k) for k in g(f"windows.{i}.harmonics", kind=list, lo=1, hi=50)),
+                                 g(f"windows.{i}.n_coordinates", kind=int, lo=1, hi=6)) for i in range(len(ws)))
+        return ControlLayout(specs, tuple(str(g(f"windows.{i}.label", kind=str)) for i in range(len(ws))))
+    except HarmonicsError as exc:
+        raise ConfigError(f"{path}: windows: {exc}") from None
+
+
+def _microphones(d, path, g, observers_file):
+    """outputs.microphones (names in the observer file, at least one) and weights.microphone_weights (one
+    per microphone, >= 0, not all 0; absent: all 1)."""
+    names = (d.get("outputs") or {}).get("microphones")
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) and n for n in names) \
+            or len(set(names)) != len(names):
+        raise ConfigError(f"{path}: outputs.microphones={names!r}: need a list of distinct microphone names")
+    from bvi_acoustics.observers import ObserverError, load_microphones
+    try:
+        known = load_microphones(observers_file or None).names
+    except ObserverError as exc:
+        raise ConfigError(f"{path}: plant.observers_file: {exc}") from None
+    missing = [n for n in names if n not in known]
+    if missing:
+        raise ConfigError(f"{path}: outputs.microphones={names}: {missing} not in the observer file "
+                          f"{observers_file or 'bvi_acoustics/config/observers.yaml'} (it has {', '.join(known)})")
+    weights = g("weights.microphone_weights", kind=list, lo=0, default=[1.0] * len(names))
+    if len(weights) != len(names) or not sum(weights) > 0:
+        raise ConfigError(f"{path}: weights.microphone_weights={weights}: need {len(names)} values >= 0 "
+                          f"(one per outputs.microphones), not all 0")
+    return tuple(names), tuple(float(w) for w in weights)
 
 
 def _observers_file(d, path) -> str:
@@ -162,7 +234,8 @@ def make_controller(cfg: ControllerConfig, gradient_model, inverse=None, u0=None
     from .multicyclic import Controller
     if cfg.gradient_update == "rls":
         gradient_model = AdaptiveGradient(gradient_model, cfg.window.n_controls, cfg.rls)
-    wz = cfg.wz[0] if cfg.wz.size == 1 else cfg.wz
+    wz = cfg.wz_diagonal()
+    wz = wz[0] if np.all(wz == wz[0]) else wz
     wu = cfg.wu[0] if cfg.wu.size == 1 else cfg.wu
     return Controller(gradient_model, wz, wu, n_outputs=cfg.n_outputs, u0=u0, window=cfg.window, limits=cfg.limits,
                       du_tol_rad=cfg.du_tol_rad, dj_tol_rel=cfg.dj_tol_rel, inverse=inverse,

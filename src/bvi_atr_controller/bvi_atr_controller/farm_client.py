@@ -70,10 +70,13 @@ class Farm:
 
     def __init__(self, node, spin, plant_key: str, model: str, min_workers: int = 1,
                  wait_workers_s: float = 60.0, case_timeout_s: float = 1800.0, max_attempts: int = 3,
-                 stop=None, log=print, auth=None):
+                 stop=None, log=print, auth=None, u_labels=(), z_labels=()):
         """auth: a bvi_ros.command_auth.ServiceAuth of the run's key: goals are signed, and a result
-        without a valid tag drops its worker (not this run's) and sends the case elsewhere; None: unsigned."""
+        without a valid tag drops its worker (not this run's) and sends the case elsewhere; None: unsigned.
+        u_labels / z_labels: the controller's layout (ControllerConfig), sent with each goal / required of
+        each result (empty: not checked)."""
         self.node, self.spin, self.plant_key, self.model = node, spin, plant_key, model
+        self.u_labels, self.z_labels = tuple(u_labels), tuple(z_labels)
         self.min_workers, self.wait_workers_s = int(min_workers), float(wait_workers_s)
         self.case_timeout_s, self.max_attempts = float(case_timeout_s), int(max_attempts)
         self.stop, self.log, self.auth = stop, log, auth
@@ -185,7 +188,7 @@ class Farm:
             if r.attempts[i] > self.max_attempts:
                 raise FarmError(f"case {i} ({c.label}) lost its worker {self.max_attempts} times")
             goal = self.action.Goal(case_key=self.plant_key, case_index=i, model=self.model,
-                                    u_rad=np.asarray(c.u_rad, dtype=float))
+                                    u_rad=np.asarray(c.u_rad, dtype=float), u_labels=list(self.u_labels))
             if self.auth is not None:
                 self.auth.sign_request(goal)
             on_feedback = lambda _msg, w=worker: self.feedback_by_worker.__setitem__(
@@ -224,6 +227,9 @@ class Farm:
             z = np.asarray(result.z_db, dtype=float)
             if not np.all(np.isfinite(z)) or z.size == 0:
                 raise FarmError(f"worker {worker} returned z {z.tolist()} for case {g.index} ({g.case.label})")
+            if self.z_labels and list(result.z_labels) != list(self.z_labels):
+                raise FarmError(f"worker {worker} returned z for [{', '.join(result.z_labels)}]; the controller "
+                                f"measures [{', '.join(self.z_labels)}] (case {g.index}, {g.case.label})")
             r.results[case_key(self.plant_key, self.model, g.case.u_rad)] = z
             self.results_by_worker[worker] = self.results_by_worker.get(worker, 0) + 1
             r.n_done += 1
@@ -291,7 +297,8 @@ def main(argv=None) -> int:
                     print(f"farm_client: --command-key: {exc}", file=sys.stderr)
                     return 2
             farm = Farm(node, lambda s: executor.spin_once(timeout_sec=s), key, cfg.model, a.min_workers,
-                        a.wait_workers_s, a.case_timeout_s, stop=stop_event(), auth=auth)
+                        a.wait_workers_s, a.case_timeout_s, stop=stop_event(), auth=auth,
+                        u_labels=cfg.window.names(), z_labels=cfg.z_labels())
             db = farm.run(cases, line, meta={"design": cfg.design.to_dict()})
             print(f"farm: cases per worker {farm.results_by_worker}; feedback messages per worker "
                   f"{farm.feedback_by_worker}", flush=True)

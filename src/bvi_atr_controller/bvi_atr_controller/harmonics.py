@@ -5,6 +5,8 @@ n_coordinates torsional coordinates; the twist increment of coordinate m is
     dq_m(psi) = w(x) * sum_k (u_{m,kC} cos(2 pi k x) + u_{m,kS} sin(2 pi k x)),  x = (psi - psi_start) / width
 inside the window and 0 outside, w(x) = sin^2(pi x) the Hann window. Default layout (the paper's Table 2):
 [phiI_4C, phiI_4S, phiII_4C, phiII_4S, phiI_5C, phiI_5S, phiII_5C, phiII_5S].
+Several windows (ControlLayout, e.g. the retreating and the advancing side) concatenate their u in list
+order, each entry named "<window label>.<name>"; their increments add.
 """
 from dataclasses import dataclass
 
@@ -61,6 +63,70 @@ class WindowSpec:
                    tuple(int(k) for k in d.get("harmonics", (4, 5))), int(d.get("n_coordinates", 2)))
 
 
+@dataclass(frozen=True)
+class ControlLayout:
+    """u of one or more non-overlapping windows, concatenated in list order; every window commands the same
+    torsional coordinates (the inverse prescribes n_coordinates of them)."""
+
+    windows: tuple  # WindowSpec
+    labels: tuple  # one per window, e.g. ("retreating", "advancing")
+
+    def __post_init__(self):
+        if not self.windows or len(self.labels) != len(self.windows):
+            raise HarmonicsError(f"{len(self.windows)} windows with {len(self.labels)} labels: need one label each")
+        if len(set(self.labels)) != len(self.labels) or not all(isinstance(l, str) and l for l in self.labels):
+            raise HarmonicsError(f"window labels {list(self.labels)}: need distinct non-empty names")
+        if len({w.n_coordinates for w in self.windows}) != 1:
+            raise HarmonicsError("windows n_coordinates " + str([w.n_coordinates for w in self.windows])
+                                 + ": every window commands the same torsional coordinates")
+        for i, a in enumerate(self.windows):  # overlapping windows would make two inputs act on the same azimuths
+            for b in self.windows[i + 1:]:
+                if _overlap(a, b):
+                    raise HarmonicsError(f"windows [{a.start_deg}, {a.end_deg}] and [{b.start_deg}, {b.end_deg}] deg "
+                                         "overlap: each azimuth belongs to one window at most")
+
+    @classmethod
+    def of(cls, spec) -> "ControlLayout":
+        """A layout from a WindowSpec (one window, labelled by its side) or a layout (itself)."""
+        return spec if isinstance(spec, ControlLayout) else cls((spec,), ("window",))
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.windows[0].n_coordinates
+
+    @property
+    def n_controls(self) -> int:
+        return sum(w.n_controls for w in self.windows)
+
+    def names(self):
+        """One window: its names (the paper's); several: "<label>.<name>"."""
+        if len(self.windows) == 1:
+            return self.windows[0].names()
+        return [f"{l}.{n}" for w, l in zip(self.windows, self.labels) for n in w.names()]
+
+    def slices(self):
+        """(label, window, slice of u) per window."""
+        out, i = [], 0
+        for w, l in zip(self.windows, self.labels):
+            out.append((l, w, slice(i, i + w.n_controls)))
+            i += w.n_controls
+        return out
+
+    def fine_azimuths_rad(self, n_per_window: int = 241):
+        """n_per_window uniform azimuths over each window, in list order (the twist limit's samples)."""
+        return np.concatenate([w.start_rad + np.linspace(0.0, w.width_rad, n_per_window) for w in self.windows])
+
+
+def _overlap(a: WindowSpec, b: WindowSpec) -> bool:
+    """Whether two azimuth windows share more than an end point (interiors sampled every 0.1 deg)."""
+    psi = np.deg2rad(np.arange(0.0, 360.0, 0.1))
+
+    def interior(w):
+        x, inside = window_coordinate(psi, w)
+        return inside & (x > 1e-9) & (x < 1.0 - 1e-9)
+    return bool(np.any(interior(a) & interior(b)))
+
+
 def window_coordinate(psi_rad, spec: WindowSpec):
     """x = (psi - start)/width wrapped to [0, 1) from the window start, and the inside mask (x <= 1)."""
     x = np.mod(np.asarray(psi_rad, dtype=float) - spec.start_rad, 2.0 * np.pi) / spec.width_rad
@@ -77,6 +143,8 @@ def basis(psi_rad, spec: WindowSpec = WindowSpec(), derivative: int = 0):
     """B (N_psi, n_controls): d^derivative/dpsi^derivative of the increment carried by a unit u_j (analytic)."""
     if derivative not in (0, 1, 2):
         raise HarmonicsError(f"derivative={derivative}: allowed 0, 1, 2")
+    if isinstance(spec, ControlLayout):  # the windows' columns side by side
+        return np.hstack([basis(psi_rad, w, derivative) for w in spec.windows])
     x, inside = window_coordinate(psi_rad, spec)
     a = 1.0 / spec.width_rad  # dx/dpsi
     # w = (1 - cos 2 pi x)/2 and its x-derivatives
@@ -99,6 +167,8 @@ def basis(psi_rad, spec: WindowSpec = WindowSpec(), derivative: int = 0):
 
 def coordinate_matrix(spec: WindowSpec = WindowSpec()):
     """S (n_coordinates, n_controls): S[m, j] = 1 where u_j belongs to coordinate m."""
+    if isinstance(spec, ControlLayout):
+        return np.hstack([coordinate_matrix(w) for w in spec.windows])
     s = np.zeros((spec.n_coordinates, spec.n_controls))
     for j, (m, _, _) in enumerate(spec.layout()):
         s[m, j] = 1.0

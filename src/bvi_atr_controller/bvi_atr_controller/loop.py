@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
-from bvi_acoustics.spectra import controller_outputs
+from bvi_acoustics.spectra import stacked_outputs
 
 from .multicyclic import cost
 from .states import ControlState
@@ -29,8 +29,8 @@ class Revolution:
     control_step: int
     revolution: int
     harmonics: np.ndarray  # (N_h,)
-    spl_db: np.ndarray  # (N_h,) at the controller microphone
-    bvispl_db: float  # at the controller microphone (for the log)
+    spl_db: np.ndarray  # (N_h,) at the controller microphone, or (N_m, N_h) at each configured microphone
+    bvispl_db: float  # at the first of them (for the log)
 
 
 @dataclass
@@ -81,7 +81,7 @@ class ClosedLoop:
                 spl = np.stack([r.spl_db for r in self._settled])
                 mean_db = 10.0 * np.log10(np.mean(10.0 ** (spl / 10.0), axis=0))
                 self._settled = []
-                return controller_outputs(mean_db, rev.harmonics, self.z_harmonics), rev
+                return stacked_outputs(mean_db, rev.harmonics, self.z_harmonics), rev
         return None, None
 
     def on_measurement(self, z, rev: Revolution) -> list:

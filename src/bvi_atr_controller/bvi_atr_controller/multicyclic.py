@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .harmonics import WindowSpec, basis, check_u, coordinate_matrix
+from .harmonics import ControlLayout, WindowSpec, basis, check_u, coordinate_matrix
 from .safety import SafetyError, SafetyLimits, check_output, feasible_fraction
 from .states import ControlState
 from .trust_region import TrustRegion, bounded_step, model_terms, predicted_cost, reduction_ratio
@@ -128,8 +128,8 @@ class Controller:
             raise ControlError(f"tolerances du_tol_rad={du_tol_rad}, dj_tol_rel={dj_tol_rel}: must be > 0")
         self.du_tol_rad, self.dj_tol_rel = float(du_tol_rad), float(dj_tol_rel)
         self.limits, self.inverse = limits, inverse
-        # increment samples for the twist limit: 241 points over the window
-        fine = basis(window.start_rad + np.linspace(0, window.width_rad, 241), window)
+        # increment samples for the twist limit: 241 points over each window
+        fine = basis(ControlLayout.of(window).fine_azimuths_rad(241), window)
         coord = coordinate_matrix(window)
         rows = [fine * coord[m] for m in range(window.n_coordinates)]
         # twist samples = A u: commanded coordinates on a fine window grid, plus every coordinate's increment

@@ -96,6 +96,7 @@ class ControllerNode:
         self.loop = None  # the ClosedLoop, once the gradient is identified
         self.sim_time_s = 0.0
         self.exit_code = 0
+        self._said_missing = False  # _missing_mics said its line
         # /diagnostics: compute per control step, wall latency from the harmonics' publication to the command
         self.timing = TimingStats()
         self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=lambda: {
@@ -136,8 +137,9 @@ class ControllerNode:
             fill(msg, result)
         else:
             fill(msg, control_step=self.loop.in_force if self.loop else 0,
-                 u_rad=np.zeros(8) if self.controller is None else self.controller.u,
-                 z_db=np.full(12, np.nan) if z is None else z, cost=cost)
+                 u_rad=np.zeros(self.cfg.window.n_controls) if self.controller is None else self.controller.u,
+                 z_db=np.full(self.cfg.n_outputs, np.nan) if z is None else z, cost=cost)
+        msg.u_labels, msg.z_labels = list(self.cfg.window.names()), self.cfg.z_labels()
         msg.state, msg.message = state, message or msg.message
         msg.database = self.database
         if state != ControlState.HOLDING:
@@ -179,7 +181,8 @@ class ControllerNode:
             from bvi_ros.command_auth import ServiceAuth
             auth = ServiceAuth(self.signer.key) if self.signer is not None else None  # the workers share the key
             farm = Farm(self.node, spin, key, self.cfg.model, self.p["min_workers"], self.p["wait_workers_s"],
-                        self.p["case_timeout_s"], stop=stop, log=self._log, auth=auth)
+                        self.p["case_timeout_s"], stop=stop, log=self._log, auth=auth,
+                        u_labels=self.cfg.window.names(), z_labels=self.cfg.z_labels())
 
             def progress(p):
                 line = "identification " + p.line()
@@ -202,7 +205,8 @@ class ControllerNode:
         torque = result.torque_nm
         fill(msg, control_step=result.control_step, azimuth_rad=result.azimuth_rad, torque_nm=torque,
              actuator_radius_m=np.asarray(self.info.actuator_radius_m) if self.info else np.zeros(2),
-             u_rad=result.u_rad, limited=result.limited, note=result.message[:500])
+             u_rad=result.u_rad, u_labels=list(self.cfg.window.names()), limited=result.limited,
+             note=result.message[:500])
         stamp(msg, self.sim_time_s)
         if self.signer is not None:  # last: the tag covers every other field, the stamp included
             self.signer.sign(msg)
@@ -215,9 +219,15 @@ class ControllerNode:
         z = rev = None
         for msg, source_ns in msgs:
             self.sim_time_s = max(self.sim_time_s, stamp_s(msg))
-            spl = np.asarray(msg.spl_db).reshape(len(msg.names), len(msg.harmonics))
+            names = list(msg.names)
+            missing = [m for m in self.cfg.microphones if m not in names]
+            if missing:  # the acoustics hears other microphones than the controller weighs: nothing to measure
+                self._missing_mics(missing, names)
+                continue
+            rows = [names.index(m) for m in self.cfg.microphones]
+            spl = np.asarray(msg.spl_db).reshape(len(names), len(msg.harmonics))[rows]
             z, rev = self.loop.settled([Revolution(msg.control_step, msg.revolution, np.asarray(msg.harmonics),
-                                                   spl[0], float(msg.bvispl_db[0]))])
+                                                   spl, float(np.asarray(msg.bvispl_db)[rows[0]]))])
             if z is not None:
                 break
         if z is None:
@@ -236,6 +246,15 @@ class ControllerNode:
             if event.state == ControlState.FAULT:
                 print(f"bvi_atr_controller: {event.message}", file=sys.stderr, flush=True)
                 self.exit_code = 1
+
+    def _missing_mics(self, missing, names):
+        """Said once: the harmonics lack a configured microphone (the acoustics' observer file is another)."""
+        if not self._said_missing:
+            self._said_missing = True
+            text = (f"/acoustics/bpf_harmonics has microphones [{', '.join(names)}], not {missing} of "
+                    f"outputs.microphones: give the acoustics node the controller's observer file (plant.observers_file)")
+            self.node.get_logger().error(text)
+            self._status(ControlState.HOLDING, text)
 
     def run(self, stop):
         import rclpy

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .harmonics import WindowSpec, check_u
+from .harmonics import ControlLayout, WindowSpec, check_u
 from .inverse import TorsionInverse
 
 
@@ -23,8 +23,8 @@ class PlantError(RuntimeError):
 @dataclass
 class PlantOutput:
     u_rad: np.ndarray
-    z_db: np.ndarray  # SPL of the configured BPF harmonics at the controller microphone
-    bvispl_db: float
+    z_db: np.ndarray  # SPL of the configured BPF harmonics at each configured microphone, concatenated
+    bvispl_db: float  # at the first configured microphone
     oaspl_db: float
     torque_nm: np.ndarray  # (2, N_psi) applied
     solution: object  # the RotorSolution
@@ -47,27 +47,35 @@ def _default_operator():
 
 
 def acoustic_outputs(case, solution, mic_position_m, z_harmonics=(6, 17), upsample=None):
-    """(z_db, bvispl_db, oaspl_db) at one microphone from a RotorSolution's surface pressure, through the
-    acoustics node's pipeline (bvi_acoustics.evaluate.microphone_levels)."""
+    """(z_db, bvispl_db, oaspl_db) from a RotorSolution's surface pressure, through the acoustics node's
+    pipeline (bvi_acoustics.evaluate.microphone_levels): z concatenates the z harmonics of every microphone
+    of mic_position_m ((3,) or (N_m, 3)), the levels are the first microphone's."""
     from bvi_acoustics.evaluate import microphone_levels
     from bvi_acoustics.observers import Microphones
     from bvi_acoustics.source import AcousticSource
+    from bvi_acoustics.spectra import stacked_outputs
     if getattr(solution, "surface", None) is None:
         raise PlantError("rotor solution has no surface pressure (no BEM ran): cannot compute the microphone SPL")
     src = AcousticSource.from_surface(solution.surface, case.rotor.n_blades, case.rotor.omega_rad_s, case.freestream_velocity_m_s,
                                       case.air.speed_of_sound_m_s, case.air.density_kg_m3)
-    mic = Microphones(["controller_mic"], np.asarray(mic_position_m, dtype=float).reshape(1, 3))
+    pos = np.asarray(mic_position_m, dtype=float).reshape(-1, 3)
+    mic = Microphones([f"mic{i}" for i in range(len(pos))], pos)
     try:
         res = microphone_levels(src, mic, z_harmonics=tuple(z_harmonics), upsample=upsample)
+        z = stacked_outputs(res.spl_db, res.harmonics, tuple(z_harmonics))
     except ValueError as exc:  # z harmonics beyond the resolved spectrum
         raise PlantError(f"{exc}: raise the upsampling") from None
-    return res.z_db, float(res.bvispl_db[0]), float(res.oaspl_db[0])
+    return z, float(res.bvispl_db[0]), float(res.oaspl_db[0])
 
 
-def plant_key(case, model: str, window: WindowSpec, mic_position_m, include_baseline_residual: bool, upsample=None) -> str:
-    """Hash of every input that affects z(u) besides u: the whole rotor case, model, window, mic, inverse and FW-H options."""
+def plant_key(case, model: str, window, mic_position_m, include_baseline_residual: bool, upsample=None) -> str:
+    """Hash of every input that affects z(u) besides u: the whole rotor case, model, windows, microphones,
+    inverse and FW-H options. One window hashes as its WindowSpec alone, so the paper's layout keeps its key."""
     from bvi_rotor_sim.case import case_values
-    blob = json.dumps({"case": case_values(case), "model": model, "window": dataclasses.asdict(window),
+    layout = ControlLayout.of(window)
+    windows = (dataclasses.asdict(layout.windows[0]) if len(layout.windows) == 1
+               else [{"label": l, **dataclasses.asdict(w)} for w, l in zip(layout.windows, layout.labels)])
+    blob = json.dumps({"case": case_values(case), "model": model, "window": windows,
                        "mic_m": [float(x) for x in np.asarray(mic_position_m).reshape(-1)],
                        "baseline_residual": bool(include_baseline_residual), "upsample": upsample},
                       sort_keys=True, default=str)
@@ -102,11 +110,13 @@ class RotorPlant:
 
     @classmethod
     def from_case_file(cls, case_path, cfg, **kw):
-        """The plant of a case file and controller config; it hears the first microphone of the config's
-        observer file (plant.observers_file), the acoustics node's controller microphone."""
+        """The plant of a case file and controller config; it hears the config's microphones
+        (outputs.microphones, in the observer file plant.observers_file, as the acoustics node does)."""
         from bvi_acoustics.observers import load_microphones
         from bvi_rotor_sim.case import load_case
-        kw.setdefault("mic_position_m", load_microphones(cfg.observers_file or None).position_m[0])
+        mics = load_microphones(cfg.observers_file or None)
+        pos = np.array([mics.position_m[mics.names.index(m)] for m in cfg.microphones])
+        kw.setdefault("mic_position_m", pos[0] if len(pos) == 1 else pos)  # one: the key of the paper's plant
         return cls(load_case(case_path), cfg.model, cfg.window, z_harmonics=cfg.z_harmonics,
                    include_baseline_residual=cfg.include_baseline_residual, **kw)
 

@@ -89,6 +89,7 @@ class WorkerNode:
         except ValueError as exc:  # CaseError and friends are ValueErrors naming file/key/value
             raise ParameterError(f"parameter 'case_file': {exc}") from None
         self.model = cfg.model
+        self.u_labels, self.z_labels = list(cfg.window.names()), cfg.z_labels()
         self.auth = None
         if self.p["command_key_file"]:
             from bvi_ros.command_auth import CommandAuthError, ServiceAuth, load_key_file
@@ -148,6 +149,12 @@ class WorkerNode:
                               f"was for {goal.case_key!r} model {goal.model!r}")
             goal_handle.abort()
             return result
+        if list(goal.u_labels) and list(goal.u_labels) != self.u_labels:  # the key differs too: say how
+            result.success = False
+            result.message = (f"worker {self.name} takes u = [{', '.join(self.u_labels)}]; goal has "
+                              f"[{', '.join(goal.u_labels)}]")
+            goal_handle.abort()
+            return result
         fields_path = None
         if self.p["save_fields"]:
             from .reduced import case_fields_folder
@@ -180,7 +187,7 @@ class WorkerNode:
             goal_handle.abort()
             return result
         z, result.bvispl_db, result.oaspl_db = out.value
-        result.z_db = z
+        result.z_db, result.z_labels = z, self.z_labels
         result.success = bool(np.all(np.isfinite(z)))
         result.message = "ok" if result.success else "non-finite z"
         goal_handle.succeed() if result.success else goal_handle.abort()

@@ -1,13 +1,16 @@
 # Multicyclic ATR controller defaults (paper Sec. 3-4.1). Angles in deg where the key says so, else SI.
-window:                       # Hann window on the retreating side; u = cos/sin of these window harmonics
-  start_deg: 260.0
-  end_deg: 320.0
-  harmonics: [4, 5]           # 24/rev and 30/rev for a 60 deg window
-  n_coordinates: 2            # first two torsional Lagrangian coordinates
+windows:                      # Hann windows; u = cos/sin of each window's harmonics, the windows' u concatenated
+  - label: retreating         # the paper's: the retreating-side BVI under the controller microphone
+    start_deg: 260.0
+    end_deg: 320.0
+    harmonics: [4, 5]         # 24/rev and 30/rev for a 60 deg window
+    n_coordinates: 2          # first two torsional Lagrangian coordinates (the same for every window)
 outputs:
-  bpf_harmonics: [6, 17]      # z = SPL (dB) of BPF harmonics 6..17 at the controller microphone (12 values)
+  bpf_harmonics: [6, 17]      # z = SPL (dB) of BPF harmonics 6..17 at each microphone (12 values each)
+  microphones: [controller_mic]   # names in the observer file (plant.observers_file); z concatenates them in this order
 weights:                      # J = z'Wz z + u'Wu u; scalar or a list of diagonal values
   wz_per_db2: 1.0
+  microphone_weights: [1.0]   # one per outputs.microphones: scales that microphone's block of Wz
   wu_per_rad2: 2.0e8           # paper-resolution rotor, mic under the window (|T| ~ 7100 dB/rad at BPF 6-17): the loop on the identified model settles at max |u| 0.14 deg, inside the identified +-0.2 deg; measured in the default study: 5 steps, -2.50 dB BVISPL at the mic, twist 0.55 deg; 1e8 took u past 0.2 deg and J oscillated (ROS loop, 6 steps); --quick uses 1e8 (coarse T)
 convergence:
   du_tol_rad: 1.0e-5          # |u_n - u_(n-1)| (2-norm), about 5.7e-4 deg

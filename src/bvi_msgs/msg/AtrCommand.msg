@@ -4,7 +4,8 @@ uint32 control_step
 float64[] azimuth_rad          # [N_psi]
 float64[] actuator_radius_m    # [2]
 float64[] torque_nm            # [2 x N_psi]
-float64[] u_rad                # [8] commanded twist harmonics
+float64[] u_rad                # [n_u] commanded twist harmonics (8 for the paper's one window)
+string[] u_labels              # [n_u] name of each u_rad entry: "phiI_4C" (one window) or "<window>.phiI_4C"
 bool limited                   # a twist or torque limit was applied
 string note
 # Command authentication (docs/WIRE.md, "Command authentication"): HMAC-SHA256 with the run's key over

@@ -12,8 +12,10 @@ string STATE_FINISHED="finished"
 string STATE_HOLDING="holding"
 std_msgs/Header header
 uint32 control_step
-float64[] u_rad                # [8]
-float64[] z_db                 # [12]
+float64[] u_rad                # [n_u] (8 for the paper's one window)
+string[] u_labels              # [n_u] name of each u_rad entry (as AtrCommand.u_labels)
+float64[] z_db                 # [n_z] (12 per microphone)
+string[] z_labels              # [n_z] "<microphone>.bpf<k>" of each z_db entry
 float64 cost                   # J = z'Wz z + u'Wu u of z_db at the command it was measured with
 float64 cost_output            # z'Wz z
 float64 cost_control           # u'Wu u

@@ -39,7 +39,8 @@ DOMAIN = b"bvi/atr/torque_command/hmac-sha256/v1\0"  # binds a tag to this purpo
 # Every field of bvi_msgs/msg/AtrCommand except auth_tag, in the message's order, with its wire type.
 SIGNED_FIELDS = (("header.stamp.sec", "int32"), ("header.stamp.nanosec", "uint32"), ("header.frame_id", "string"),
                  ("control_step", "uint32"), ("azimuth_rad", "float64[]"), ("actuator_radius_m", "float64[]"),
-                 ("torque_nm", "float64[]"), ("u_rad", "float64[]"), ("limited", "bool"), ("note", "string"),
+                 ("torque_nm", "float64[]"), ("u_rad", "float64[]"), ("u_labels", "string[]"), ("limited", "bool"),
+                 ("note", "string"),
                  ("run_id", "string"), ("sequence", "uint64"))
 TAG_FIELD = "auth_tag"
 _SCALAR_FORMATS = {"int32": "<i", "uint32": "<I", "uint64": "<Q", "bool": "<?", "float64": "<d"}
@@ -49,10 +50,10 @@ _SCALAR_FORMATS = {"int32": "<i", "uint32": "<I", "uint64": "<Q", "bool": "<?", 
 REQUEST_DOMAIN = b"bvi/evaluate_control/request/hmac-sha256/v1\0"
 RESPONSE_DOMAIN = b"bvi/evaluate_control/response/hmac-sha256/v1\0"
 REQUEST_FIELDS = (("case_key", "string"), ("case_index", "uint32"), ("model", "string"), ("u_rad", "float64[]"),
-                  ("run_id", "string"), ("nonce", "string"))
+                  ("u_labels", "string[]"), ("run_id", "string"), ("nonce", "string"))
 RESPONSE_FIELDS = tuple((f"request.{n}", k) for n, k in REQUEST_FIELDS) + (
     ("response.success", "bool"), ("response.message", "string"), ("response.worker_name", "string"),
-    ("response.z_db", "float64[]"), ("response.bvispl_db", "float64"), ("response.oaspl_db", "float64"),
+    ("response.z_db", "float64[]"), ("response.z_labels", "string[]"), ("response.bvispl_db", "float64"), ("response.oaspl_db", "float64"),
     ("response.compute_s", "float64"))
 _HEX = re.compile(r"^[0-9a-f]+$")
 
@@ -149,6 +150,9 @@ def _pack(name: str, kind: str, value) -> bytes:
     if kind == "float64[]":
         values = [float(v) for v in value]
         return head + struct.pack(f"<I{len(values)}d", len(values), *values)
+    if kind == "string[]":
+        items = [str(v).encode("utf-8") for v in value]
+        return head + struct.pack("<I", len(items)) + b"".join(struct.pack("<I", len(i)) + i for i in items)
     raise CommandAuthError(f"unknown field type {kind!r}")
 
 
