@@ -108,6 +108,7 @@ def analyse(run) -> dict:
         if h is not None:
             out[tag]["bvispl_db"], out[tag]["oaspl_db"] = float(h["bvispl_db"][0]), float(h["oaspl_db"][0])
             out[tag]["spl_db"], out[tag]["harmonics"] = h["spl_db"][0], h["harmonics"]
+            out[tag]["bvispl_by_mic_db"] = {str(n): float(b) for n, b in zip(h.get("names", []), h["bvispl_db"])}
     return out
 
 

@@ -56,6 +56,8 @@ def _run_args(cfg, stage, bag, controller_file, model, nodes, timeout_s, record=
     args += ["--bag", bag] if record else ["--no-bag"]
     if command_key:  # the stage's two launches share one command key (the rotor accepts only its commands)
         args += ["--command-key", command_key]
+    if stage.observers:  # the acoustics and the plant hear the same microphones
+        args += ["--observers", str(ROOT / stage.observers)]
     if "controller" in nodes:
         # --verbose: the controller's log lines (database path, identified R^2) go to the study log
         args += ["--workers", cfg.workers, "--controller-config", controller_file, "--verbose"]

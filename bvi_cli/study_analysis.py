@@ -35,15 +35,21 @@ def hub_nbrev(bs: dict) -> dict:
 
 
 def region_stats(m: dict, diff: np.ndarray, radius_m: float) -> dict:
-    """Min / max / mean of a difference map behind the rotor (x > R) and on the whole plane."""
+    """Min / max / mean of a difference map (rows y, columns x) behind the rotor (x > R), on each side
+    (advancing y > 0, retreating y < 0) and on the whole plane."""
     x = np.asarray(m["x_m"])
     behind = x > BEHIND_X_OVER_R * radius_m
     d = np.asarray(diff)
     sub = d[:, behind]
-    return {"min_db": float(d.min()), "max_db": float(d.max()), "mean_db": float(d.mean()),
-            "behind_min_db": float(sub.min()) if sub.size else float("nan"),
-            "behind_mean_db": float(sub.mean()) if sub.size else float("nan"),
-            "behind_fraction_reduced": float(np.mean(sub < 0)) if sub.size else float("nan")}
+    mean = lambda a: float(a.mean()) if a.size else float("nan")  # noqa: E731
+    out = {"min_db": float(d.min()), "max_db": float(d.max()), "mean_db": float(d.mean()),
+           "behind_min_db": float(sub.min()) if sub.size else float("nan"),
+           "behind_mean_db": mean(sub),
+           "behind_fraction_reduced": float(np.mean(sub < 0)) if sub.size else float("nan")}
+    if "y_m" in m:
+        y = np.asarray(m["y_m"])
+        out["advancing_mean_db"], out["retreating_mean_db"] = mean(d[y > 0, :]), mean(d[y < 0, :])
+    return out
 
 
 def analyse_bag(bag) -> dict:
@@ -67,6 +73,8 @@ def analyse_bag(bag) -> dict:
         for key in ("bvispl_db", "oaspl_db"):
             if key in r:
                 out[tag][f"mic_{key}"] = float(r[key])
+        if "bvispl_by_mic_db" in r:
+            out[tag]["bvispl_by_mic_db"] = dict(r["bvispl_by_mic_db"])
         if "spl_db" in r:
             out[tag]["mic_spl_db"] = np.asarray(r["spl_db"]).tolist()
             out[tag]["mic_harmonics"] = np.asarray(r["harmonics"]).astype(int).tolist()
@@ -84,7 +92,10 @@ def analyse_bag(bag) -> dict:
     zs = [s["z_db"] for s in run["status"] if s["state"] not in NO_MEASUREMENT | {ControlState.FAULT}
           and np.all(np.isfinite(s["z_db"]))]
     out["z_final_db"] = np.asarray(zs[-1]).tolist() if zs else None
-    out["u_deg"] = {n: float(v) for n, v in zip(U_NAMES, np.rad2deg(np.asarray(final_u)))}
+    # the command's own labels (several windows: "<window>.phiI_4C"); a bag without them has the paper's 8
+    labels = list(final_cmd.get("u_labels", [])) if final_cmd is not None else []
+    names = labels if len(labels) == np.size(final_u) else U_NAMES
+    out["u_deg"] = {str(n): float(v) for n, v in zip(names, np.rad2deg(np.asarray(final_u)))}
     out["states"] = [s["state"] for s in run["status"]]
     ends = {ControlState.FINISHED, ControlState.STEP_LIMIT, ControlState.FAULT, ControlState.CONVERGED}
     out["messages"] = [s["message"] for s in run["status"] if s["state"] in ends][-3:]

@@ -31,13 +31,15 @@ class Stage:
     max_steps: int = 0
     timeout_s: float = 3600.0
     controller_overrides: dict = field(default_factory=dict)  # dotted keys on top of the study-level ones
+    observers: str = ""  # observer YAML of the stage's acoustics and plant (empty: the acoustics package's)
 
     def settings(self) -> dict:
-        """The stage's settings as stamped and hashed; without controller_overrides when it has none, so that
-        a stage without them hashes as before the key existed (its finished bags stay reusable)."""
+        """The stage's settings as stamped and hashed; without controller_overrides / observers when it has
+        none, so that a stage without them hashes as before the keys existed (its finished bags stay reusable)."""
         d = dict(self.__dict__)
-        if not d["controller_overrides"]:
-            del d["controller_overrides"]
+        for key in ("controller_overrides", "observers"):
+            if not d[key]:
+                del d[key]
         return d
 
     @property
@@ -84,7 +86,11 @@ def _stage(d, path, i) -> Stage:
               model=_need(d, "model", where, str),
               identification_model=str(d.get("identification_model", d.get("model"))),
               spectra=int(d.get("spectra", 2)), max_steps=int(d.get("max_steps", 0)),
-              timeout_s=float(d.get("timeout_s", 3600.0)), controller_overrides=d.get("controller_overrides") or {})
+              timeout_s=float(d.get("timeout_s", 3600.0)), controller_overrides=d.get("controller_overrides") or {},
+              observers=str(d.get("observers") or ""))
+    if s.observers and not (ROOT / s.observers).is_file():
+        raise StudyConfigError(f"{where} ({s.name}): observers={s.observers!r}: no such file (paths are relative to "
+                               "the repository root)")
     if not isinstance(s.controller_overrides, dict):
         raise StudyConfigError(f"{where} ({s.name}): controller_overrides must be a mapping of dotted keys, "
                                f"got {s.controller_overrides!r}")

@@ -37,7 +37,10 @@ FIGS = {"control_torsion_only": Fig("5", "6", "7", "8", "only-torsion rotor (Sec
 # control_full's figure numbers (a suffix would read as a panel, "Fig. 9b"), its own title, tag and files
 FIGS["control_full_paper_law"] = FIGS["control_full"]._replace(title="complete rotor, paper's fixed-T law (Sec. 4.3)",
                                                                tag="4.3 full, paper's law")
-SIDE_BY_SIDE = ("control_full", "control_full_paper_law")  # Sec. 4.3: our controller vs the paper's law
+# Stages compared in one table each: (heading, stages, what differs)
+SIDE_BY_SIDE = (("Sec. 4.3 side by side: our controller and the paper's law", ("control_full", "control_full_paper_law")),
+                ("Both sides and several microphones: the paper's window and microphone beside them",
+                 ("control_torsion_only", "control_both_sides", "control_aft_mics")))
 
 
 def fig_of(stage) -> Fig:
@@ -172,9 +175,11 @@ def _stage_sections(name, fig: Fig, a, stamp, out, figs, lines, rows, checks):
     paper_u = _paper_u(fig)
     lines += [f"## {title}", "", f"### {table}: control variables, deg", "",
               "| variable | paper | ours | ours / paper |", "|---|---|---|---|"]
-    for n, pv in zip(U_NAMES, paper_u):
-        ov = a["u_deg"][n]
-        lines.append(f"| {n} | {pv:+.3f} | {ov:+.4f} | {ov / pv:+.2f} |")
+    paper_of = dict(zip(U_NAMES, paper_u))  # the paper's window: plain names, or "retreating.<name>"
+    for n, ov in a["u_deg"].items():
+        pv = paper_of.get(n[len("retreating."):] if n.startswith("retreating.") else n)
+        lines.append(f"| {n} | {pv:+.3f} | {ov:+.4f} | {ov / pv:+.2f} |" if pv is not None else
+                     f"| {n} | - | {ov:+.4f} | - |")
     norm_p, norm_o = np.linalg.norm(paper_u), np.linalg.norm(list(a["u_deg"].values()))
     lines += [f"| 2-norm | {norm_p:.3f} | {norm_o:.4f} | {norm_o / norm_p:.2f} |", "",
               f"Control steps: {a['control_steps']}; final state: {a['states'][-1] if a['states'] else 'n/a'}; "
@@ -297,6 +302,11 @@ SIDE_ROWS = (
     ("plane BVISPL max increase (dB)", lambda a: _fmt(a["map_stats"]["bvispl_db"]["max_db"], 2)),
     ("mean BVISPL change behind the rotor, x > R (dB)",
      lambda a: _fmt(a["map_stats"]["bvispl_db"]["behind_mean_db"], 2)),
+    ("mean BVISPL change, advancing side y > 0 (dB)", lambda a: _fmt(a["map_stats"]["bvispl_db"]["advancing_mean_db"], 2)),
+    ("mean BVISPL change, retreating side y < 0 (dB)",
+     lambda a: _fmt(a["map_stats"]["bvispl_db"]["retreating_mean_db"], 2)),
+    ("right-skid-mic BVISPL change (dB)", lambda a: _fmt(a["controlled"]["bvispl_by_mic_db"]["right_skid_mic"]
+                                                         - a["uncontrolled"]["bvispl_by_mic_db"]["right_skid_mic"], 2)),
     ("tip twist p2p (deg)", lambda a: _fmt(a["tip_torsion_difference_p2p_deg"], 3, sign=False)),
     ("2-norm of u (deg)", lambda a: _fmt(_u_norm_deg(a), 4, sign=False)),  # "|u|" would split the cell
 )
@@ -312,19 +322,22 @@ def _side_cell(name, stamps, analyses, get) -> str:
 
 
 def _side_by_side(cfg, stamps, analyses) -> list:
-    """REPORT.md lines: SIDE_BY_SIDE's stages (Sec. 4.3, our controller vs the paper's law) in one table;
-    none when the config has neither stage."""
+    """REPORT.md lines: one table per SIDE_BY_SIDE entry of whose stages the config has at least two;
+    each stage's controller overrides and observer file named."""
     names = [s.name for s in cfg.stages]
-    if not any(n in names for n in SIDE_BY_SIDE):
-        return []
-    laws = "; ".join(f"{n}: {cfg.stage(n).controller_overrides or 'the study controller config'}"
-                     for n in SIDE_BY_SIDE if n in names)
-    lines = ["## Sec. 4.3 side by side: our controller and the paper's law", "",
-             f"Controller overrides per stage ({laws}); docs/CONTROLLER.md.", "",
-             "| quantity | " + " | ".join(SIDE_BY_SIDE) + " |", "|---" * (1 + len(SIDE_BY_SIDE)) + "|"]
-    for label, get in SIDE_ROWS:
-        lines.append(f"| {label} | " + " | ".join(_side_cell(n, stamps, analyses, get) for n in SIDE_BY_SIDE) + " |")
-    return lines + [""]
+    lines = []
+    for heading, stages in SIDE_BY_SIDE:
+        here = [n for n in stages if n in names]
+        if len(here) < 2:
+            continue
+        what = "; ".join(f"{n}: {cfg.stage(n).controller_overrides or 'the study controller config'}"
+                         + (f", observers {cfg.stage(n).observers}" if cfg.stage(n).observers else "") for n in here)
+        lines += [f"## {heading}", "", f"Controller overrides per stage ({what}); docs/CONTROLLER.md.", "",
+                  "| quantity | " + " | ".join(here) + " |", "|---" * (1 + len(here)) + "|"]
+        for label, get in SIDE_ROWS:
+            lines.append(f"| {label} | " + " | ".join(_side_cell(n, stamps, analyses, get) for n in here) + " |")
+        lines.append("")
+    return lines
 
 
 def write_report(cfg, stamps: dict, out: Path, quick: bool, run_wall_s: float) -> Path:

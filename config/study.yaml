@@ -32,3 +32,29 @@ stages:
     controller_overrides:        # this stage only, on top of the study-level controller_overrides
       trust_region.step_control: paper
       adaptive.gradient_update: fixed
+  - name: control_both_sides     # beyond the paper (its outlook): a second window and microphone for the advancing side
+    kind: closed_loop
+    model: torsion_only
+    identification_model: torsion_only
+    max_steps: 0
+    timeout_s: 9000               # twice the identification cases of control_torsion_only (16 inputs: 69 cases)
+    controller_overrides:
+      windows:
+        - {label: retreating, start_deg: 260.0, end_deg: 320.0, harmonics: [4, 5], n_coordinates: 2}
+        # choice: the retreating window mirrored about the x axis (psi 70 deg, under right_skid_mic, as
+        # controller_mic sits under psi 290 deg), same width and harmonics
+        - {label: advancing, start_deg: 40.0, end_deg: 100.0, harmonics: [4, 5], n_coordinates: 2}
+      outputs.microphones: [controller_mic, right_skid_mic]
+      weights.microphone_weights: [1.0, 1.0]
+  - name: control_aft_mics       # beyond the paper: J weighs the controller microphone and three points behind the rotor
+    kind: closed_loop
+    model: torsion_only
+    identification_model: torsion_only
+    max_steps: 0
+    timeout_s: 5400
+    observers: src/bvi_acoustics/config/observers_aft.yaml
+    controller_overrides:
+      outputs.microphones: [controller_mic, aft_port_mic, aft_centre_mic, aft_starboard_mic]
+      # choice: the three aft points share the controller microphone's weight (1/3 each), so J's noise term
+      # keeps the scale that weights.wu_per_rad2 was tuned for
+      weights.microphone_weights: [1.0, 0.3333, 0.3333, 0.3333]

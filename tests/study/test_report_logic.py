@@ -33,12 +33,15 @@ def _side(bvispl, oaspl, window, hub_fz):
             "window_amplitude": window, "hub_nbrev": dict(zip(HUB_NAMES, [1.0, 1.0, hub_fz, 2.0, 2.0, 3.0])),
             "thrust_n": 3300.0, "model": "torsion_only", "converged": True, "residual": 1e-10,
             "trim_controls_deg": [5.7, 0.0, 0.0], "solve_wall_s": 1.0,
-            "mic_bvispl_db": bvispl, "mic_oaspl_db": oaspl}
+            "mic_bvispl_db": bvispl, "mic_oaspl_db": oaspl,
+            # the right skid's BVISPL moves half as much as the controller microphone's
+            "bvispl_by_mic_db": {"controller_mic": bvispl, "right_skid_mic": 70.0 + 0.5 * (bvispl - 80.0)}}
 
 
 def _map_stats(min_db, max_db, behind_mean_db):
     return {"min_db": min_db, "max_db": max_db, "mean_db": 0.5 * (min_db + max_db), "behind_min_db": min_db,
-            "behind_mean_db": behind_mean_db, "behind_fraction_reduced": 0.75}
+            "behind_mean_db": behind_mean_db, "behind_fraction_reduced": 0.75,
+            "advancing_mean_db": 0.25 * min_db, "retreating_mean_db": 0.75 * min_db}
 
 
 def _closed(steps=2, d_mic=-4.0, behind=-4.0, twist=0.2, window_ratio=0.25):
@@ -87,11 +90,11 @@ def no_figures(monkeypatch):
             monkeypatch.setattr(study_figures, name, lambda *args, **kw: [])
 
 
-def _report(tmp_path, monkeypatch, analyses, stamps=None, q=None, degrees=None):
+def _report(tmp_path, monkeypatch, analyses, stamps=None, q=None, degrees=None, config=QUICK_CONFIG):
     """write_report on hand-built analyses (bag path -> analysis); returns the REPORT.md text. Every stage's
     controller file (the shared one, or its own with controller_overrides) says degree degrees.get(stage, 2);
     identification_quality's degree argument per call is appended to degrees["read"] when given."""
-    cfg = load_study(QUICK_CONFIG)
+    cfg = load_study(config)
     cfg.bag_root = tmp_path / "bags"
     cfg.bag_root.mkdir(exist_ok=True)
     degrees = {} if degrees is None else degrees
@@ -344,10 +347,36 @@ def test_side_by_side_table_of_both_sec43_stages(tmp_path, monkeypatch, no_figur
         "plane BVISPL max reduction (dB)": ("-4.00", "-2.25"),
         "plane BVISPL max increase (dB)": ("+0.50", "+3.50"),
         "mean BVISPL change behind the rotor, x > R (dB)": ("-4.00", "+0.30"),
+        "mean BVISPL change, advancing side y > 0 (dB)": ("-1.00", "-1.00"),
+        "mean BVISPL change, retreating side y < 0 (dB)": ("-3.00", "-3.00"),
+        "right-skid-mic BVISPL change (dB)": ("-2.00", "+0.62"),
         "tip twist p2p (deg)": ("0.200", "0.050"),
         "2-norm of u (deg)": ("0.3241", "0.1621")}
     assert ("Controller overrides per stage (control_full: the study controller config; control_full_paper_law: "
             "{'trust_region.step_control': 'paper', 'adaptive.gradient_update': 'fixed'})") in text
+
+
+def test_both_sides_table_and_the_labelled_u_of_two_windows(tmp_path, monkeypatch, no_figures):
+    """The full study's both-sides table: the paper's stage beside control_both_sides (16 inputs, labelled
+    "<window>.<name>") and control_aft_mics (not run); Table 2 of the two-window stage compares only its
+    retreating window with the paper and lists the advancing one without a paper value. Mutations: the table
+    missing, the right-skid change taken from the controller microphone, the advancing inputs matched to the
+    paper's numbers, the labelled u dropped."""
+    from bvi_cli.study_config import FULL_CONFIG
+    both = _closed(d_mic=-3.0)
+    both["u_deg"] = {**{f"retreating.{n}": v for n, v in both["u_deg"].items()},
+                     **{f"advancing.{n}": 2 * v for n, v in both["u_deg"].items()}}
+    text = _report(tmp_path, monkeypatch, {"control_torsion_only": _closed(), "control_both_sides": both},
+                   config=FULL_CONFIG)
+    body = text.split("## Both sides and several microphones: the paper's window and microphone beside them")[1]
+    lines = body.split("\n\n")[2].splitlines()
+    assert lines[0] == "| quantity | control_torsion_only | control_both_sides | control_aft_mics |"
+    rows = {l.split(" | ")[0].lstrip("| "): tuple(c.strip(" |") for c in l.split(" | ")[1:]) for l in lines[2:]}
+    assert rows["right-skid-mic BVISPL change (dB)"] == ("-2.00", "-1.50", "not run")
+    assert rows["controller-mic BVISPL change (dB)"] == ("-4.00", "-3.00", "not run")
+    u = np.rad2deg(2e-3)
+    assert f"| retreating.phiI_4C | {PAPER['table2_deg'][0]:+.3f} | {u:+.4f} | {u / PAPER['table2_deg'][0]:+.2f} |" in text
+    assert f"| advancing.phiII_5S | - | {2 * u:+.4f} | - |" in text
 
 
 def test_side_by_side_reads_not_run_for_a_missing_stage(tmp_path, monkeypatch, no_figures):
@@ -359,7 +388,7 @@ def test_side_by_side_reads_not_run_for_a_missing_stage(tmp_path, monkeypatch, n
     del a["map_stats"]
     text = _report(tmp_path, monkeypatch, {"control_full": a})
     table = _side_table(text)
-    assert len(table) == 8 and all(cells[1] == "not run" for cells in table.values())
+    assert len(table) == 11 and all(cells[1] == "not run" for cells in table.values())
     assert table["controller-mic BVISPL change (dB)"] == ("-4.00", "not run")
     assert table["plane BVISPL max reduction (dB)"] == ("n/a", "not run")
     assert "| control_full_paper_law | not run | | | | | |" in text

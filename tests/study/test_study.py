@@ -20,10 +20,10 @@ def _write(tmp_path, text):
 
 
 def test_shipped_configs_load():
-    for path in (FULL_CONFIG, QUICK_CONFIG):
+    for path, extra in ((FULL_CONFIG, ["control_both_sides", "control_aft_mics"]), (QUICK_CONFIG, [])):
         cfg = load_study(path)
         assert [s.name for s in cfg.stages] == ["baseline_full", "control_torsion_only", "control_full",
-                                                "control_full_paper_law"]
+                                                "control_full_paper_law"] + extra
         for name in ("control_full", "control_full_paper_law"):
             full = cfg.stage(name)
             assert full.model == "full" and full.identification_model == "torsion_only" and full.split

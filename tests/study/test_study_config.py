@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 from bvi_cli import study
+from bvi_cli.processes import ROOT
 from bvi_cli.study_config import (FULL_CONFIG, QUICK_CONFIG, StudyConfigError, controller_path, load_study,
                                   stage_hash)
 
@@ -34,7 +35,8 @@ def test_shipped_configs_have_the_paper_law_stage_after_control_full():
         assert (s.kind, s.model, s.identification_model, s.max_steps, s.timeout_s) == (
             "closed_loop", "full", "torsion_only", steps, timeout)
         assert s.controller_overrides == PAPER_LAW
-        assert all(not t.controller_overrides for t in cfg.stages if t.name != "control_full_paper_law")
+        assert all(not t.controller_overrides for t in cfg.stages
+                   if t.name not in ("control_full_paper_law", "control_both_sides", "control_aft_mics"))
         assert not set(PAPER_LAW) & set(cfg.controller_overrides)
 
 
@@ -123,3 +125,27 @@ def test_hash_follows_the_stage_overrides_and_its_controller_text():
     assert h != stage_hash(cfg, law, "a: 1", "code1", "case: 1")
     texts = {s.name: study.controller_yaml(cfg, s) for s in cfg.stages}
     assert texts["control_full_paper_law"] != texts["control_full"] == study.controller_yaml(cfg)
+
+
+def test_every_stage_of_the_full_study_has_a_valid_controller_config(tmp_path):
+    """Each stage's effective controller YAML (study.controller_yaml) loads, with the stage's observer file
+    as the launcher passes it: both sides = 16 inputs and 24 outputs, the aft stage 12 outputs per microphone
+    of its observer file. Mutations: a stage's windows or microphones that the controller refuses (a
+    microphone the default observers lack, overlapping windows), the observers key not passed on."""
+    from bvi_atr_controller.config import load_config
+    cfg = load_study(FULL_CONFIG)
+    shapes = {}
+    for stage in cfg.stages:
+        if stage.kind != "closed_loop":
+            continue
+        f = tmp_path / f"{stage.name}.yaml"
+        f.write_text(study.controller_yaml(cfg, stage))
+        over = {"plant.observers_file": str(ROOT / stage.observers)} if stage.observers else {}
+        c = load_config(f, over)
+        shapes[stage.name] = (c.window.n_controls, c.n_outputs, len(c.design.cases()))
+    assert shapes["control_both_sides"] == (16, 24, 1 + 16 * 4 + 4)
+    assert shapes["control_aft_mics"] == (8, 48, 1 + 8 * 4 + 4)
+    assert shapes["control_torsion_only"] == (8, 12, 37)
+    aft = cfg.stage("control_aft_mics")
+    assert "--observers" in study._run_args(cfg, aft, "b", "c.yaml", "torsion_only", "rotor,controller", 10.0)
+    assert "observers" not in cfg.stage("control_full").settings()

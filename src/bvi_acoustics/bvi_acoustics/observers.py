@@ -41,7 +41,9 @@ class ObserverPlane:
         return local @ self.axes
 
 
-def _load(path):
+def _load(path, depth: int = 0):
+    """(path, mapping) of an observer file; `extends: FILE` (relative to it) starts from FILE's microphones
+    and planes, this file's microphones appended and its planes added or replacing FILE's."""
     path = Path(path) if path is not None else DEFAULT_CONFIG
     try:
         data = yaml.safe_load(path.read_text())
@@ -51,6 +53,16 @@ def _load(path):
         raise ObserverError(f"{path}: not a readable YAML observer file ({type(exc).__name__})") from None
     if not isinstance(data, dict):
         raise ObserverError(f"{path}: expected a mapping with 'microphones' and 'planes'")
+    base = data.pop("extends", None)
+    if base is not None:
+        if not isinstance(base, str) or not base:
+            raise ObserverError(f"{path}: extends={base!r}: need the path of another observer file")
+        if depth >= 4:
+            raise ObserverError(f"{path}: extends={base!r}: more than 4 files deep (a cycle?)")
+        _, parent = _load(path.parent / base, depth + 1)
+        mics = (parent.get("microphones") or []) + (data.get("microphones") or [])
+        planes = {**(parent.get("planes") or {}), **(data.get("planes") or {})}
+        data = {**parent, **data, "microphones": mics, "planes": planes}
     return path, data
 
 
