@@ -14,7 +14,7 @@ def _command(step=3, torque=None):
     header = SimpleNamespace(stamp=SimpleNamespace(sec=12, nanosec=345), frame_id="rotor_hub")
     return SimpleNamespace(header=header, control_step=step, azimuth_rad=[0.0, 1.0, 2.0],
                            actuator_radius_m=[1.5, 1.8], torque_nm=torque or [0.1, -0.2, 0.3, 4.0, 5.0, -6.0],
-                           u_rad=[0.001] * 8, limited=False, note="step", run_id="", sequence=0, auth_tag=b"")
+                           u_rad=[0.001] * 8, u_labels=[f"u{i}" for i in range(8)], limited=False, note="step", run_id="", sequence=0, auth_tag=b"")
 
 
 @pytest.fixture
@@ -30,7 +30,7 @@ def test_signed_command_accepted(key):
 
 
 @pytest.mark.parametrize("change", ["torque sample", "control_step", "stamp", "frame", "note", "limited",
-                                    "run_id", "sequence"])
+                                    "run_id", "sequence", "u label"])
 def test_a_field_changed_after_signing_is_rejected(key, change):
     msg = ca.CommandSigner(key).sign(_command())
     if change == "torque sample":
@@ -50,6 +50,9 @@ def test_a_field_changed_after_signing_is_rejected(key, change):
         msg.run_id = ca.new_key().run_id
     elif change == "sequence":
         msg.sequence = 7
+    elif change == "u label":  # a relabelled input: the same numbers would mean another window
+        msg.u_labels = list(msg.u_labels)
+        msg.u_labels[0] = "u9"
     verdict = ca.CommandVerifier(key).check(msg)
     assert not verdict.ok and verdict.kind == "bad_tag", verdict
     assert "does not match" in verdict.reason and "\n" not in verdict.reason
@@ -165,15 +168,15 @@ def test_reject_log_at_most_one_line_per_interval_with_a_count():
 def _request(**kw):
     from types import SimpleNamespace
     base = dict(case_key="rotor-abc@code-1", case_index=3, model="torsion_only", u_rad=[0.0, 0.0035, 0.0],
-                run_id="", nonce="", auth_tag=b"")
+                u_labels=["a", "b", "c"], run_id="", nonce="", auth_tag=b"")
     base.update(kw)
     return SimpleNamespace(**base)
 
 
 def _response(**kw):
     from types import SimpleNamespace
-    base = dict(success=True, message="ok", worker_name="w1", z_db=[101.5, 99.25], bvispl_db=104.0, oaspl_db=113.0,
-                compute_s=8.5, auth_tag=b"")
+    base = dict(success=True, message="ok", worker_name="w1", z_db=[101.5, 99.25], z_labels=["m.bpf6", "m.bpf7"],
+                bvispl_db=104.0, oaspl_db=113.0, compute_s=8.5, auth_tag=b"")
     base.update(kw)
     return SimpleNamespace(**base)
 
@@ -191,6 +194,9 @@ def test_service_request_signed_checked_once_and_bound_to_its_fields():
     tampered = client.sign_request(_request())
     tampered.u_rad = [0.0, 0.1, 0.0]
     assert "valid tag" in worker.check_request(tampered)
+    relabelled = client.sign_request(_request())
+    relabelled.u_labels = ["b", "a", "c"]
+    assert "valid tag" in worker.check_request(relabelled)
     foreign = ServiceAuth(new_key()).sign_request(_request())
     assert "not this run's" in worker.check_request(foreign)
     assert "not this run's" in worker.check_request(_request())  # unsigned
@@ -203,7 +209,7 @@ def test_service_response_tag_covers_the_request_and_the_answer():
     req = auth.sign_request(_request())
     resp = auth.sign_response(req, _response())
     assert auth.check_response(req, resp) == ""
-    for field, value in (("z_db", [101.5, 99.0]), ("bvispl_db", 104.5), ("success", False), ("message", "x")):
+    for field, value in (("z_db", [101.5, 99.0]), ("z_labels", ["m.bpf7", "m.bpf6"]), ("bvispl_db", 104.5), ("success", False), ("message", "x")):
         bad = _response(**{field: value}, auth_tag=resp.auth_tag)
         assert "valid tag" in auth.check_response(req, bad), field
     other_req = auth.sign_request(_request(case_index=4))  # an answer moved to another request

@@ -158,6 +158,10 @@ def test_controller_node_commands_equal_the_core(loop):
     steps = [s for s in steps if s["state"] not in ("identifying", "settling", "finished")]
     commands = {c["control_step"]: c for c in (arrays(m) for _, _, m in read_bag(loop["bag"], {"/atr/torque_command"}))}
     assert len(steps) >= 2
+    # every status and command names its inputs and outputs (the paper's window, the controller microphone)
+    assert all(s["u_labels"] == cfg.window.names() and s["z_labels"] == cfg.z_labels() for s in steps)
+    assert all(c["u_labels"] == cfg.window.names() for c in commands.values()) and commands
+    assert steps[0]["u_labels"][0] == "phiI_4C" and steps[0]["z_labels"][-1] == "controller_mic.bpf17"
     for s in steps:
         r = ctrl.step(s["z_db"])
         assert r.control_step == s["control_step"]
