@@ -117,3 +117,16 @@ def test_case_fields_roundtrip_and_with_fields(tmp_path):
     assert sol.thrust_n == 3300.0  # the original is untouched
     with pytest.raises(ReducedModelError, match="no fields saved"):
         load_case_fields([tmp_path / "missing.npz"])
+
+
+def test_missed_share_is_the_rms_miss_over_the_rms_change():
+    """The one formula of the model's error (the node's check and ReducedResponse.errors): half of a change
+    predicted is 0.5 missed, a change overshot by 2x is 1.0, no change is NaN. Mutations: the prediction's
+    distance to the base in the numerator, the change's mean instead of its RMS."""
+    from bvi_atr_controller.reduced import missed_share
+    base = np.array([[1.0, 2.0], [3.0, 4.0]])
+    actual = base + np.array([[1.0, -1.0], [1.0, -1.0]])
+    assert missed_share(base + 0.5 * (actual - base), actual, base) == pytest.approx(0.5)
+    assert missed_share(base + 2.0 * (actual - base), actual, base) == pytest.approx(1.0)
+    assert missed_share(actual, actual, base) == 0.0
+    assert np.isnan(missed_share(base + 1.0, base, base))

@@ -142,17 +142,18 @@ class ReducedResponse:
                 for k in self.base}
 
     def errors(self, cases) -> list:
-        """Per case: {field: RMS(prediction - case) / RMS(case - base)} (the share of the change it misses)."""
-        out = []
-        for u, f in cases:
-            pred = self.predict(u)
-            row = {}
-            for k in self.base:
-                change = np.sqrt(np.mean((np.asarray(f[k], float) - self.base[k]) ** 2))
-                miss = np.sqrt(np.mean((pred[k] - np.asarray(f[k], float)) ** 2))
-                row[k] = float(miss / change) if change > 0 else float("nan")
-            out.append(row)
-        return out
+        """Per case: {field: missed_share(prediction, case, base)} (the share of the change it misses)."""
+        return [{k: missed_share(pred[k], f[k], self.base[k]) for k in self.base}
+                for pred, f in ((self.predict(u), f) for u, f in cases)]
+
+
+def missed_share(predicted, actual, base) -> float:
+    """RMS(predicted - actual) / RMS(actual - base): the share of a field's change from `base` that a
+    prediction misses; NaN where the field does not change (nothing to miss)."""
+    actual = np.asarray(actual, float)
+    change = float(np.sqrt(np.mean((actual - np.asarray(base, float)) ** 2)))
+    miss = float(np.sqrt(np.mean((np.asarray(predicted, float) - actual) ** 2)))
+    return miss / change if change > 0 else float("nan")
 
 
 def held_out_z_errors(model: ReducedResponse, plant, held_out) -> list:

@@ -348,11 +348,10 @@ class RotorSimNode:
         hf = out.value
         note = "no reduced prediction kept for it"
         if target is not None:
-            change = np.asarray(hf.cn_m2) - np.asarray(self.uncontrolled.cn_m2)
-            miss = target["cn_m2"] - np.asarray(hf.cn_m2)
-            rms_change = float(np.sqrt(np.mean(change ** 2)))
-            if rms_change > 0:  # u = 0 (the controller's first measurement) changes nothing: no error to measure
-                self.reduced_error = float(np.sqrt(np.mean(miss ** 2)) / rms_change)
+            from bvi_atr_controller.reduced import missed_share
+            share = missed_share(target["cn_m2"], hf.cn_m2, self.uncontrolled.cn_m2)
+            if np.isfinite(share):  # u = 0 (the controller's first measurement) changes nothing: no error to measure
+                self.reduced_error = share
                 note = f"the reduced model missed {100 * self.reduced_error:.2f} % of its cn_m2 change"
             else:
                 note = "it does not change cn_m2 (nothing for the reduced model to miss)"
