@@ -5,11 +5,12 @@ Uncontrolled = the last revolution under control step 0, controlled = the last u
 Table 2/3 layout of u, N_b/rev hub loads, the region behind the rotor, the controller cost per step.
 """
 import numpy as np
+from bvi_atr_controller.harmonics import WindowSpec
 from bvi_atr_controller.states import NO_MEASUREMENT, STEP_FIELDS, STEP_STATES, ControlState
 
 from .replay import _pick, analyse, applied_command, final_step, load_run
 
-U_NAMES = ("phiI_4C", "phiI_4S", "phiII_4C", "phiII_4S", "phiI_5C", "phiI_5S", "phiII_5C", "phiII_5S")
+U_NAMES = tuple(WindowSpec().names())  # the paper's one window (Table 2 order)
 HUB_NAMES = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 # Choice: "behind the rotor" (paper Sec. 4.2) = noise-plane points aft of the disc, x > R (x aft).
 BEHIND_X_OVER_R = 1.0
