@@ -96,7 +96,7 @@ def run(quick: bool = False) -> list:
         return rows
     # the second run: the database is cached now, so the loop starts on the reduced model
     s2, wall2_s, _, _ = _demo(quick, "bench_realtime_cached.log")
-    rotor2 = _timing(s2)["bvi_rotor_sim"]
+    rotor2, ac2 = _timing(s2)["bvi_rotor_sim"], _timing(s2)["bvi_acoustics"]
     checked = "final_free_wake_bvispl_db" in s2
     rows += [
         dict(name="closed loop with the database cached (identified to finished)", value=s2.get("loop_s") or float("nan"),
@@ -114,6 +114,10 @@ def run(quick: bool = False) -> list:
              note=f"median; longest {rotor2['compute_max_ms'] / 1e3:.0f} s (nice 10 beside the paced loop); "
                   f"late revolutions in this run {100 * rotor2['late_revolutions'] / max(rotor2['ticks'], 1):.2f} %, "
                   f"{rotor2['rate_hz']:.2f} rev/s"),
+        dict(name="latency rotor revolution -> harmonics, p99, cached run", value=ac2["latency_p99_ms"], unit="ms",
+             note=f"{ac2['latency_p99_ms'] / 1e3 / period_s:.2f} periods (target < 2); p50 {ac2['latency_p50_ms']:.1f} ms; "
+                  f"acoustics compute per new surface p50 {ac2['compute_p50_ms']:.0f} ms, max "
+                  f"{ac2['compute_max_ms']:.0f} ms (each command brings a new surface on each of its settling revolutions)"),
     ]
     return rows
 
