@@ -79,9 +79,10 @@ def run(quick: bool = False) -> list:
                   "target <= 1 %"),
         dict(name="acoustics revolutions answered / rotor revolutions", value=ac["ticks"] / max(rotor["ticks"], 1),
              unit="", note=f"{ac['ticks']:.0f} harmonics published for {rotor['ticks']:.0f} revolutions (each node's last report)"),
-        dict(name="latency rotor revolution -> harmonics, p50", value=ac["latency_p50_ms"], unit="ms",
-             note=f"{ac['latency_p50_ms'] / 1e3 / period_s:.2f} periods; p99 {ac['latency_p99_ms']:.1f} ms = "
-                  f"{ac['latency_p99_ms'] / 1e3 / period_s:.2f} periods (target p99 < 2 periods)"),
+        dict(name="latency rotor revolution -> harmonics, p99 over the run", value=ac["latency_run_p99_ms"], unit="ms",
+             note=f"{ac['latency_run_p99_ms'] / 1e3 / period_s:.2f} periods (target < 2 periods); max "
+                  f"{ac['latency_run_max_ms']:.0f} ms; the last 1000 revolutions: p50 {ac['latency_p50_ms']:.1f} ms, "
+                  f"p99 {ac['latency_p99_ms']:.1f} ms"),
         dict(name="latency harmonics -> command, p50", value=ctrl["latency_p50_ms"], unit="ms",
              note=f"p99 {ctrl['latency_p99_ms']:.1f} ms; controller step compute p50 {ctrl['compute_p50_ms']:.2f} ms"),
         dict(name="missed harmonics deadlines (2 periods)", value=ctrl.get("input_deadline_misses", float("nan")),
@@ -114,8 +115,9 @@ def run(quick: bool = False) -> list:
              note=f"median; longest {rotor2['compute_max_ms'] / 1e3:.0f} s (nice 10 beside the paced loop); "
                   f"late revolutions in this run {100 * rotor2['late_revolutions'] / max(rotor2['ticks'], 1):.2f} %, "
                   f"{rotor2['rate_hz']:.2f} rev/s"),
-        dict(name="latency rotor revolution -> harmonics, p99, cached run", value=ac2["latency_p99_ms"], unit="ms",
-             note=f"{ac2['latency_p99_ms'] / 1e3 / period_s:.2f} periods (target < 2); p50 {ac2['latency_p50_ms']:.1f} ms; "
+        dict(name="latency rotor revolution -> harmonics, p99 over the cached run", value=ac2["latency_run_p99_ms"],
+             unit="ms", note=f"{ac2['latency_run_p99_ms'] / 1e3 / period_s:.2f} periods (target < 2); max "
+                             f"{ac2['latency_run_max_ms']:.0f} ms; harmonics deadline misses {ac2.get('harmonics_deadline_misses', float('nan')):.0f}; "
                   f"acoustics compute per new surface p50 {ac2['compute_p50_ms']:.0f} ms, max "
                   f"{ac2['compute_max_ms']:.0f} ms (each command brings a new surface on each of its settling revolutions)"),
     ]

@@ -80,6 +80,25 @@ def test_compute_and_latency_percentiles_and_no_samples():
     assert s.level(10.0) == 0
 
 
+def test_run_latency_keeps_the_bursts_the_window_forgets():
+    """A burst of 50 latencies of 0.9 s among 2000 of 5 ms, the burst first: the rolling window (the last 1000)
+    reads 5 ms at p99; the run-wide p99 sees the burst (2.5 % of the samples > 1 %) within its 6 % bins, its
+    max is the burst's, and a run without the burst keeps p99 at 5 ms. Mutations: the histogram reset with
+    the window, a percentile read from the bin's lower edge (below the samples), the max not kept."""
+    s = TimingStats(window=1000, clock=Clock())
+    assert math.isnan(s.values()["latency_run_p99_ms"])
+    for x in [0.9] * 50 + [0.005] * 1950:
+        s.latency(x)
+    v = s.values()
+    assert v["latency_p99_ms"] == pytest.approx(5.0)
+    assert 900.0 <= v["latency_run_p99_ms"] <= 900.0 * 1.06 and v["latency_run_max_ms"] == pytest.approx(900.0)
+    assert v["latency_run_samples"] == 2000
+    quiet = TimingStats(clock=Clock())
+    for x in [0.005] * 2000:
+        quiet.latency(x)
+    assert 5.0 <= quiet.values()["latency_run_p99_ms"] <= 5.0 * 1.06
+
+
 def test_no_deadline_measures_jitter_around_the_median():
     clock = Clock()
     s = TimingStats(clock=clock)

@@ -15,9 +15,15 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 LEVELS = ("OK", "WARN", "ERROR", "STALE")  # diagnostic_msgs/DiagnosticStatus levels 0, 1, 2, 3
 
 
+# Run-wide latency histogram: log-spaced bins from 0.1 ms to 1000 s, 40 per decade (a percentile read from it
+# is its bin's upper edge: at most 6 % above the sample, never below it)
+_LAT_EDGES_S = np.logspace(-4, 3, 7 * 40 + 1)
+
+
 class TimingStats:
     """Rolling samples (the last `window` of each kind) of a node's loop period, compute time and latency,
-    and its deadline misses. deadline_s: the period the loop must keep (a period longer than deadline_s * (1
+    and its deadline misses; latency also over the whole run (a histogram: the rolling window of a long run
+    forgets its bursts). deadline_s: the period the loop must keep (a period longer than deadline_s * (1
     + late_fraction) is a miss); None: no deadline (rate and jitter are still reported)."""
 
     def __init__(self, deadline_s=None, late_fraction: float = 0.5, window: int = 1000, clock=time.monotonic):
@@ -28,6 +34,8 @@ class TimingStats:
         self.jitter_s = collections.deque(maxlen=window)  # |period - the period it was due after|
         self.compute_s = collections.deque(maxlen=window)
         self.latency_s = collections.deque(maxlen=window)
+        self._latency_counts = np.zeros(_LAT_EDGES_S.size + 1, dtype=np.int64)  # below, bins, above
+        self._latency_max_s = float("nan")
         self.ticks = 0
         self.misses = 0
         self._last_tick = None
@@ -55,7 +63,18 @@ class TimingStats:
 
     def latency(self, seconds: float):
         self.latency_s.append(float(seconds))
+        self._latency_counts[np.searchsorted(_LAT_EDGES_S, float(seconds))] += 1
+        self._latency_max_s = float(np.nanmax([self._latency_max_s, float(seconds)]))
         self.last_activity = self.clock()
+
+    def run_latency_ms(self, q: float) -> float:
+        """The q-th percentile of every latency of the run (ms), as its histogram bin's upper edge."""
+        n = int(self._latency_counts.sum())
+        if n == 0:
+            return float("nan")
+        i = int(np.searchsorted(np.cumsum(self._latency_counts), q / 100.0 * n))
+        edges = np.r_[_LAT_EDGES_S, np.inf]
+        return float(min(edges[min(i, edges.size - 1)], self._latency_max_s)) * 1e3
 
     def values(self) -> dict:
         """Name -> value (floats in the unit the name says; NaN where there is no sample yet)."""
@@ -68,7 +87,9 @@ class TimingStats:
         return {"rate_hz": rate, "period_jitter_p50_ms": pct(jitter, 50), "period_jitter_p99_ms": pct(jitter, 99),
                 "deadline_misses": float(self.misses), "ticks": float(self.ticks),
                 "compute_p50_ms": pct(self.compute_s, 50), "compute_max_ms": max(self.compute_s, default=float("nan")) * 1e3,
-                "latency_p50_ms": pct(self.latency_s, 50), "latency_p99_ms": pct(self.latency_s, 99)}
+                "latency_p50_ms": pct(self.latency_s, 50), "latency_p99_ms": pct(self.latency_s, 99),
+                "latency_run_p99_ms": self.run_latency_ms(99), "latency_run_max_ms": self._latency_max_s * 1e3,
+                "latency_run_samples": float(self._latency_counts.sum())}
 
     def level(self, stale_after_s: float) -> int:
         """STALE when nothing happened for stale_after_s; ERROR when more than 10 % of the periods missed
