@@ -55,6 +55,24 @@ def database_stem(cache_dir, plant_key: str, model: str, design: dict) -> Path:
     return Path(cache_dir) / "identification" / hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
+def stale_database_reason(stem: Path, key: str, model: str, design: dict) -> str:
+    """Why no cached database matches, when one for the same plant, model and design exists under other code
+    (the cores' sources changed since it was built: its cases would not be this code's); empty otherwise."""
+    plant = key.split("@code-")[0]
+    for other in sorted(stem.parent.glob("*.json")):
+        try:
+            d = json.loads(other.read_text())
+        except (OSError, ValueError):
+            continue
+        if (other != stem.with_suffix(".json") and str(d.get("plant_key", "")).split("@code-")[0] == plant
+                and d.get("model") == model
+                and json.dumps((d.get("meta") or {}).get("design"), sort_keys=True) == json.dumps(design, sort_keys=True)):
+            return (f"cached database {other.with_suffix('')} is for this plant but other code "
+                    f"({d['plant_key'].split('@code-')[-1]}, now {key.split('@code-')[-1]}: the rotor, acoustics "
+                    f"or plant sources changed since): identifying again")
+    return ""
+
+
 class ControllerNode:
     def __init__(self, args):
         import rclpy
@@ -177,6 +195,10 @@ class ControllerNode:
                     self._status(ControlState.IDENTIFYING, f"database cached: {stem.name} ({len(db)} cases)")
             except DatabaseError as exc:
                 self._log(f"cached database not usable ({exc}); farming the missing cases")
+        if db is None and existing is None and self.p["use_cached_database"]:
+            why = stale_database_reason(stem, key, self.cfg.model, self.cfg.design.to_dict())
+            if why:
+                self._log(why)
         if db is None:
             from bvi_ros.command_auth import ServiceAuth
             auth = ServiceAuth(self.signer.key) if self.signer is not None else None  # the workers share the key
