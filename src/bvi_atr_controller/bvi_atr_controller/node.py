@@ -197,8 +197,9 @@ class ControllerNode:
                 self._log(f"cached database not usable ({exc}); farming the missing cases")
         if db is None and existing is None and self.p["use_cached_database"]:
             why = stale_database_reason(stem, key, self.cfg.model, self.cfg.design.to_dict())
-            if why:
+            if why:  # a status too: the demo prints the identification's statuses
                 self._log(why)
+                self._status(ControlState.IDENTIFYING, why)
         if db is None:
             from bvi_ros.command_auth import ServiceAuth
             auth = ServiceAuth(self.signer.key) if self.signer is not None else None  # the workers share the key
