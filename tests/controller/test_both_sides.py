@@ -156,3 +156,16 @@ def test_both_windows_reach_both_sides_and_one_window_only_its_own():
     u0 = _run(quiet, t, z0, 16)
     assert np.abs(u0[8:]).max() < 1e-9 * np.abs(u0[:8]).max()
     assert cost(z0 + t @ u, u, wz, wu) < cost(z1, np.r_[u1, np.zeros(8)], wz, wu)
+
+
+def test_dotted_overrides_index_lists_and_set_null_keys():
+    """apply_dotted: a number indexes a list ("windows.1.start_deg"), a key whose value is null can be set,
+    an index past the list or a key the mapping lacks is refused by name. Mutations: a null value read as a
+    missing key, list indices refused or wrapped around."""
+    from bvi_atr_controller.config import apply_dotted
+    d = {"a": {"b": None, "c": [1, {"x": 2}]}}
+    apply_dotted(d, {"a.b": 3, "a.c.1.x": 5, "a.c.0": 9}, "t")
+    assert d == {"a": {"b": 3, "c": [9, {"x": 5}]}}
+    for bad in ("a.z", "a.c.2", "a.c.x", "a.c.-1"):
+        with pytest.raises(ConfigError, match=f"t: override key '{bad}': no such key"):
+            apply_dotted(d, {bad: 1}, "t")

@@ -104,7 +104,7 @@ def apply_dotted(d: dict, overrides: dict, where: str, what: str = "override", e
             if not isinstance(child, (dict, list)):
                 raise error(f"{where}: {what} key {dotted!r}: '{part}' is not a section")
             node = child
-        if _child(node, leaf) is None:
+        if not (leaf in node if isinstance(node, dict) else leaf.isdigit() and int(leaf) < len(node)):
             raise error(f"{where}: {what} key {dotted!r}: no such key")
         node[int(leaf) if isinstance(node, list) else leaf] = value
     return d
