@@ -49,6 +49,7 @@ def test_two_windows_concatenate_and_their_increments_add():
 
 @pytest.mark.parametrize("windows,labels,needle", [
     ((RETREATING, WindowSpec(300.0, 340.0)), ("a", "b"), "overlap"),
+    ((WindowSpec(10.0, 30.0), WindowSpec(350.0, 60.0)), ("a", "b"), "overlap"),  # inside one that wraps through 0
     ((RETREATING, WindowSpec(40.0, 100.0, (4, 5), 3)), ("a", "b"), "the same torsional coordinates"),
     ((RETREATING, ADVANCING), ("a", "a"), "distinct non-empty names"),
     ((RETREATING, ADVANCING), ("a",), "need one label each"),

@@ -235,7 +235,6 @@ def make_controller(cfg: ControllerConfig, gradient_model, inverse=None, u0=None
     if cfg.gradient_update == "rls":
         gradient_model = AdaptiveGradient(gradient_model, cfg.window.n_controls, cfg.rls)
     wz = cfg.wz_diagonal()
-    wz = wz[0] if np.all(wz == wz[0]) else wz
     wu = cfg.wu[0] if cfg.wu.size == 1 else cfg.wu
     return Controller(gradient_model, wz, wu, n_outputs=cfg.n_outputs, u0=u0, window=cfg.window, limits=cfg.limits,
                       du_tol_rad=cfg.du_tol_rad, dj_tol_rel=cfg.dj_tol_rel, inverse=inverse,

@@ -104,27 +104,17 @@ class ControlLayout:
             return self.windows[0].names()
         return [f"{l}.{n}" for w, l in zip(self.windows, self.labels) for n in w.names()]
 
-    def slices(self):
-        """(label, window, slice of u) per window."""
-        out, i = [], 0
-        for w, l in zip(self.windows, self.labels):
-            out.append((l, w, slice(i, i + w.n_controls)))
-            i += w.n_controls
-        return out
-
     def fine_azimuths_rad(self, n_per_window: int = 241):
         """n_per_window uniform azimuths over each window, in list order (the twist limit's samples)."""
         return np.concatenate([w.start_rad + np.linspace(0.0, w.width_rad, n_per_window) for w in self.windows])
 
 
 def _overlap(a: WindowSpec, b: WindowSpec) -> bool:
-    """Whether two azimuth windows share more than an end point (interiors sampled every 0.1 deg)."""
-    psi = np.deg2rad(np.arange(0.0, 360.0, 0.1))
-
-    def interior(w):
-        x, inside = window_coordinate(psi, w)
-        return inside & (x > 1e-9) & (x < 1.0 - 1e-9)
-    return bool(np.any(interior(a) & interior(b)))
+    """Whether two azimuth windows share more than an end point: one starts inside the other's open interval."""
+    width_deg = lambda w: (w.end_deg - w.start_deg) % 360.0  # noqa: E731
+    tol = 1e-9
+    return ((b.start_deg - a.start_deg) % 360.0 < width_deg(a) - tol
+            or (a.start_deg - b.start_deg) % 360.0 < width_deg(b) - tol)
 
 
 def window_coordinate(psi_rad, spec: WindowSpec):

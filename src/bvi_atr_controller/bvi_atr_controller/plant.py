@@ -116,7 +116,7 @@ class RotorPlant:
         from bvi_rotor_sim.case import load_case
         mics = load_microphones(cfg.observers_file or None)
         pos = np.array([mics.position_m[mics.names.index(m)] for m in cfg.microphones])
-        kw.setdefault("mic_position_m", pos[0] if len(pos) == 1 else pos)  # one: the key of the paper's plant
+        kw.setdefault("mic_position_m", pos[0] if len(pos) == 1 else pos)  # one microphone: its (3,) position
         return cls(load_case(case_path), cfg.model, cfg.window, z_harmonics=cfg.z_harmonics,
                    include_baseline_residual=cfg.include_baseline_residual, **kw)
 

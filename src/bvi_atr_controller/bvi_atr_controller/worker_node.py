@@ -143,16 +143,16 @@ class WorkerNode:
         goal = goal_handle.request
         result = self.action.Result(worker_name=self.name)
         t0 = time.perf_counter()
+        if list(goal.u_labels) and list(goal.u_labels) != self.u_labels:  # before the key (which differs too): says how
+            result.success = False
+            result.message = (f"worker {self.name} takes u = [{', '.join(self.u_labels)}]; goal has "
+                              f"[{', '.join(goal.u_labels)}]")
+            goal_handle.abort()
+            return result
         if goal.case_key != self.key or goal.model != self.model:
             result.success = False
             result.message = (f"worker {self.name} evaluates plant {self.key!r} model {self.model!r}; goal "
                               f"was for {goal.case_key!r} model {goal.model!r}")
-            goal_handle.abort()
-            return result
-        if list(goal.u_labels) and list(goal.u_labels) != self.u_labels:  # the key differs too: say how
-            result.success = False
-            result.message = (f"worker {self.name} takes u = [{', '.join(self.u_labels)}]; goal has "
-                              f"[{', '.join(goal.u_labels)}]")
             goal_handle.abort()
             return result
         fields_path = None

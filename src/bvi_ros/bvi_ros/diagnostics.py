@@ -35,7 +35,7 @@ class TimingStats:
         self.compute_s = collections.deque(maxlen=window)
         self.latency_s = collections.deque(maxlen=window)
         self._latency_counts = np.zeros(_LAT_EDGES_S.size + 1, dtype=np.int64)  # below, bins, above
-        self._latency_max_s = float("nan")
+        self._latency_max_s = 0.0
         self.ticks = 0
         self.misses = 0
         self._last_tick = None
@@ -64,7 +64,7 @@ class TimingStats:
     def latency(self, seconds: float):
         self.latency_s.append(float(seconds))
         self._latency_counts[np.searchsorted(_LAT_EDGES_S, float(seconds))] += 1
-        self._latency_max_s = float(np.nanmax([self._latency_max_s, float(seconds)]))
+        self._latency_max_s = max(self._latency_max_s, float(seconds))
         self.last_activity = self.clock()
 
     def run_latency_ms(self, q: float) -> float:
@@ -88,7 +88,7 @@ class TimingStats:
                 "deadline_misses": float(self.misses), "ticks": float(self.ticks),
                 "compute_p50_ms": pct(self.compute_s, 50), "compute_max_ms": max(self.compute_s, default=float("nan")) * 1e3,
                 "latency_p50_ms": pct(self.latency_s, 50), "latency_p99_ms": pct(self.latency_s, 99),
-                "latency_run_p99_ms": self.run_latency_ms(99), "latency_run_max_ms": self._latency_max_s * 1e3,
+                "latency_run_p99_ms": self.run_latency_ms(99), "latency_run_max_ms": self._latency_max_s * 1e3 if self._latency_counts.any() else float("nan"),
                 "latency_run_samples": float(self._latency_counts.sum())}
 
     def level(self, stale_after_s: float) -> int:
