@@ -4,9 +4,12 @@ pressure, NOT a flow solution), with the revolution, control step and stamp of t
 Lets the node layer run rotor -> acoustics -> controller -> rotor when the rotor solves with a
 wake model that gives no surface pressure (uniform inflow).
 
-    python surface_stand_in.py [first-only [K]]   first-only: a surface only for the first revolution of each
-                                                  solution (BladeState.surface_revolution) and every K-th
-                                                  revolution (default: never), as the BEM rotor sends them
+    python surface_stand_in.py [first-only [K]] [--subscribers N]
+        first-only: a surface only for the first revolution of each solution (BladeState.surface_revolution)
+                    and every K-th revolution (default: never), as the BEM rotor sends them
+        --subscribers N: print "surface stand-in matched N subscribers" once this writer has matched N
+                    readers (discovery is per pair: a graph probe seeing the readers does not mean this
+                    writer has matched them, and a sample published before the match is not delivered)
 """
 import sys
 
@@ -24,8 +27,14 @@ def main():
     pub = node.create_publisher(message_class("bvi_msgs/msg/SurfacePressure"), "/rotor/surface_pressure",
                                 topic_qos("/rotor/surface_pressure"))
     cache = {}
-    first_only = sys.argv[1:2] == ["first-only"]
-    every = int(sys.argv[2]) if len(sys.argv) > 2 else 0
+    args = sys.argv[1:]
+    wanted = 0
+    if "--subscribers" in args:
+        i = args.index("--subscribers")
+        wanted = int(args[i + 1])
+        del args[i:i + 2]
+    first_only = args[:1] == ["first-only"]
+    every = int(args[1]) if len(args) > 1 else 0
 
     def on_state(msg):
         repeat = every and msg.revolution % every == 0
@@ -41,6 +50,12 @@ def main():
     node.create_subscription(message_class("bvi_msgs/msg/BladeState"), "/rotor/blade_state", on_state,
                              topic_qos("/rotor/blade_state"))
     print("surface stand-in ready", flush=True)
+    if wanted:
+        def on_matched():
+            if pub.get_subscription_count() >= wanted:
+                print(f"surface stand-in matched {wanted} subscribers", flush=True)
+                timer.cancel()
+        timer = node.create_timer(0.05, on_matched)
     spin_until(node, stop)
     shutdown(node)
 

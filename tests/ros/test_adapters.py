@@ -31,7 +31,8 @@ def bag(tmp_path_factory, request):
     bag = tmp / "bag"
     procs = [start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)], env, tmp / "rec.log")]
     assert wait_for_line(tmp / "rec.log", "recorder: writing", 30)
-    procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py")], env, tmp / "stand.log"))
+    procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "--subscribers", "2"], env,
+                       tmp / "stand.log"))
     procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
                         "-p", "map_n_y:=4"], env, tmp / "acoustics.log"))
     assert wait_for_line(tmp / "acoustics.log", "waiting for /rotor/info", 60), (tmp / "acoustics.log").read_text()
@@ -43,6 +44,8 @@ def bag(tmp_path_factory, request):
                                          "/acoustics/bpf_harmonics": (1, 1), "/acoustics/mic_signals": (1, 1),
                                          "/acoustics/noise_map": (1, 1)}, 60)
         assert ok, probe
+        # the stand-in's writer has matched the recorder and the acoustics node (a probe seeing them is not that)
+        assert wait_for_line(tmp / "stand.log", "matched 2 subscribers", 60), (tmp / "stand.log").read_text()
         rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
                        "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
                        "-p", "wait_for_subscribers:=3"],
@@ -172,7 +175,8 @@ once and published again for the unchanged surface."""
     procs = [start([sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)], env, tmp_path / "rec.log")]
     try:
         assert wait_for_line(tmp_path / "rec.log", "recorder: writing", 30)
-        procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "first-only", str(every)],
+        procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "first-only", str(every),
+                            "--subscribers", "2"],
                            env, tmp_path / "stand.log"))
         procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
                             "-p", "map_n_y:=4", "-p", "noise_map_every:=2"], env, tmp_path / "acoustics.log"))
@@ -180,6 +184,7 @@ once and published again for the unchanged surface."""
         ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
                                          "/acoustics/bpf_harmonics": (1, 1)}, 60)
         assert ok, probe
+        assert wait_for_line(tmp_path / "stand.log", "matched 2 subscribers", 60), (tmp_path / "stand.log").read_text()
         rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
                        "-p", "inflow:=uniform", "-p", "max_revolutions:=16", "-p", "revolution_period_s:=0.2",
                        "-p", "wait_for_subscribers:=3"], env, tmp_path / "rotor.log")

@@ -116,7 +116,7 @@ def test_acoustics_node_on_the_second_host(tmp_path, ros_env, two_hosts):
     procs = [start(_on(h1, [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag)]), env, tmp_path / "rec.log")]
     try:
         assert wait_for_line(tmp_path / "rec.log", "recorder: writing", 60), (tmp_path / "rec.log").read_text()
-        procs.append(start(_on(h1, [sys.executable, str(ROOT / "tests/ros/surface_stand_in.py")]), env,
+        procs.append(start(_on(h1, [sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "--subscribers", "2"]), env,
                            tmp_path / "stand.log"))
         procs.append(start(_on(h2, [sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
                                     "-p", "map_n_y:=4"]), env, tmp_path / "acoustics.log"))
@@ -126,6 +126,8 @@ def test_acoustics_node_on_the_second_host(tmp_path, ros_env, two_hosts):
         ok, seen = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
                                         "/acoustics/bpf_harmonics": (1, 1)}, 90, prefix=_on(h1, []))
         assert ok, seen
+        # the stand-in's writer has matched both readers, the remote one included (a probe seeing them is not that)
+        assert wait_for_line(tmp_path / "stand.log", "matched 2 subscribers", 90), (tmp_path / "stand.log").read_text()
         rotor = start(_on(h1, [sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
                                "-p", "inflow:=uniform", "-p", "max_revolutions:=3", "-p", "revolution_period_s:=1.0",
                                "-p", "wait_for_subscribers:=3"]), env, tmp_path / "rotor.log")
