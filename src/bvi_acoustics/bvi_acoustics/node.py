@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from bvi_acoustics import f1a, observers
-from bvi_acoustics.evaluate import microphone_levels, plane_levels
+from bvi_acoustics.evaluate import microphone_levels, plane_levels, segment_coordinate, segment_levels
 from bvi_acoustics.source import AcousticSource
 from bvi_ros.wire import fill, message_class, stamp, topic_qos
 from bvi_ros.runtime import declare, interruptible, node_main
@@ -41,6 +41,12 @@ PARAMETERS = [
     ("n_samples", 0, "reception samples per revolution (0 = n_tau); a multiple of n_blades", (0, 65536)),
     ("map_flush_s", 10.0, "at shutdown, wait at most this long for the noise map in flight and publish it (below the "
      "launcher's 20 s between SIGINT and SIGTERM)", (0.0, 600.0)),
+    # Choice: on. A command settling through the reduced model sends a new surface every revolution, each on the
+    # line of its first two (fields blended linearly): interpolating their signals costs under a millisecond
+    # where F1A costs 60 ms (300 ms beside a free-wake check), and differs from it by under 0.01 dB in z
+    # (evaluate.SEGMENT_TOLERANCE); a surface off that line is evaluated in full.
+    ("interpolate_segments", True, "a new surface on the line of the last two evaluated in full (a settling "
+     "command's) from their signals; false: every new surface through F1A", None),
     ("harmonics_deadline_s", 0.0, "deadline QoS offered on /acoustics/bpf_harmonics (a longer gap between two "
      "revolutions' harmonics is a missed deadline, counted on /diagnostics); 0 = none", (0.0, 3600.0)),
 ]
@@ -100,6 +106,8 @@ class AcousticsNode:
         self.info = None
         self.plane = None
         self._last = None  # (digest, (source, kinematics, mic)) to reuse an identical surface
+        self._anchors = []  # (source, mic) of the last two surfaces evaluated in full (interpolate_segments)
+        self.interpolated = 0  # new surfaces answered by interpolation on a segment
         self._by_surface = {}  # surface revolution -> (source, kinematics, mic), the last KEEP_SURFACES
         self._answered = set()  # revolutions already published (bounded: the newest ones)
         self._last_map_step = self._last_map_rev = None
@@ -138,7 +146,8 @@ class AcousticsNode:
         # (its blade state or surface) to the publication of its harmonics; ticks are answered revolutions
         self.timing = TimingStats()
         self.diagnostics = DiagnosticsPublisher(self.node, self.timing, extra=lambda: {
-            "harmonics_deadline_misses": float(self.offered_deadline_misses)})
+            "harmonics_deadline_misses": float(self.offered_deadline_misses),
+            "surfaces_interpolated": float(self.interpolated)})
         self.node.get_logger().info(f"microphones {self.mics.names}; waiting for /rotor/info")
 
     def _on_deadline(self, info):
@@ -190,11 +199,27 @@ class AcousticsNode:
         if self._last is not None and self._last[0] == digest:
             return self._last[1], False
         source = self._source(msg)
+        mic = self._on_segment(source)
+        if mic is not None:
+            self._last = (digest, (source, None, mic))
+            return self._last[1], True
         kinematics = self._kinematics(source)
         # z is the controller's: it reads the spectrum and picks its own harmonics (outputs.bpf_harmonics)
         mic = microphone_levels(source, self.mics, z_harmonics=None, **self._options(kinematics))
+        self._anchors = (self._anchors + [(source, mic)])[-2:]
         self._last = (digest, (source, kinematics, mic))
         return self._last[1], True
+
+    def _on_segment(self, source):
+        """The microphone result of a source on the line of the last two evaluated in full, or None."""
+        if not self.p["interpolate_segments"] or len(self._anchors) < 2:
+            return None
+        (a, mic_a), (b, mic_b) = self._anchors
+        c = segment_coordinate(a, b, source)
+        if c is None:
+            return None
+        self.interpolated += 1
+        return segment_levels(mic_a, mic_b, c, source.n_blades)
 
     def process(self, msg, source_ns=None):
         """A surface revolution: its microphone result, kept for the revolutions that name it; published
