@@ -125,6 +125,29 @@ def test_roll_up_takes_one_boundary_for_every_row():
         np.testing.assert_allclose(out[row, 4:, 1], (legs * r[4:]).sum() / legs.sum())
 
 
+def test_roll_up_boundary_is_kept_until_another_strip_exceeds_it_by_the_hysteresis():
+    """FreeWakeInflow.rollup_strip: one boundary for every step and iteration; where the loading is flat it
+    stays put (the per-call argmax moved between strips and the default case did not converge), and it moves
+    once another strip's mean bound circulation exceeds it by ROLLUP_HYSTERESIS."""
+    from types import SimpleNamespace
+    from bvi_rotor_sim.bem.free_wake import ROLLUP_HYSTERESIS, FreeWakeInflow
+    fw = FreeWakeInflow.__new__(FreeWakeInflow)
+    fw._rollup_strip = None
+    mu = np.tile([0.3, 0.9, 1.0, 0.99, 0.5], (8, 1))
+    fw.wake = SimpleNamespace(mu=mu)
+    assert fw.rollup_strip() == 2
+    mu[:, 3] = 0.99 * ROLLUP_HYSTERESIS  # strip 3 now the largest, by less than the hysteresis
+    assert fw.rollup_strip() == 2
+    mu[:, 3] = 1.01 * ROLLUP_HYSTERESIS
+    assert fw.rollup_strip() == 3
+    ns = 5
+    m = np.zeros((3, ns + 1, 3))
+    m[..., 1] = np.linspace(0.5, 2.0, ns + 1)
+    out = roll_up(m, np.abs(mu[:2]), 1, peak=1)  # a given boundary, not the argmax (3)
+    np.testing.assert_array_equal(out[1:, :2], m[1:, :2])
+    assert np.ptp(out[1:, 2:, 1]) == 0.0  # nodes 2-5 at one centroid
+
+
 @pytest.mark.parametrize("rollup_age_deg", [30.0, -1.0])
 def test_rolled_up_markers_convect_with_their_centroid(rollup_age_deg):
     """From the roll-up age on, the markers outboard of the peak strip all get the velocity at their
@@ -141,7 +164,7 @@ def test_rolled_up_markers_convect_with_their_centroid(rollup_age_deg):
                                thrust_n=3300.0))
     u = fw._wake_velocities()
     ring = 2  # 30 deg at 15 deg steps
-    peak = int(np.argmax(np.abs(fw.wake.mu).mean(0)))
+    peak = fw.rollup_strip()  # the boundary in force (the largest mean bound circulation, kept: below)
     outboard = u[:, ring:, peak + 1:]
     spread = np.abs(outboard - outboard[:, :, :1]).max()
     scale = np.abs(u).max()

@@ -24,6 +24,12 @@ from .pressure import bernoulli_pressure, surface_gradient
 from .settings import BemRotor, BemSettings
 from .wake import PeriodicWake, momentum_inflow_m_s
 
+# Choice: 5 %. The default case's mean bound circulation is flat within 2 % over strips 3-6 (r 0.42-0.67 R);
+# re-chosen at every call the boundary moved between strips 3, 4 and 5 within one wake iteration and the
+# coupled solution with the roll-up cycled (d_mu 0.08-0.13 per iteration); kept, it fell steadily (measured,
+# docs/AIRLOADS.md).
+ROLLUP_HYSTERESIS = 1.05
+
 
 def settings_from_case(case, **overrides):
     """BemSettings from the case's bem section (paper resolution in hart2_default.yaml): the keys of the same
@@ -61,6 +67,7 @@ class FreeWakeInflow(InflowModel):
         spacing = rotor.radius_m * 2 * np.pi / self.settings.n_azimuth  # tip markers along age
         self.sheet_core_m = max(self.core_m, self.settings.sheet_core_factor * spacing)
         self.wake = None
+        self._rollup_strip = None  # rollup_strip's boundary, kept from step to step and iteration to iteration
         self.geometry = None
         self.phi = None
         self._systems = None
@@ -107,6 +114,7 @@ class FreeWakeInflow(InflowModel):
         geom = BladeGeometry(kinematics, rotor, st)
         fresh = self.wake is None or self.wake.markers.shape[:3] != (st.n_azimuth, st.n_spirals * st.n_azimuth + 1, st.n_spanwise + 1)
         if fresh:
+            self._rollup_strip = None
             self.wake = PeriodicWake(geom, rotor, st).prescribe(
                 geom, momentum_inflow_m_s(kinematics.thrust_n, rotor), rotor.radius_m, rotor.omega_rad_s)
         else:
@@ -303,8 +311,19 @@ class FreeWakeInflow(InflowModel):
         """Wake lattice of step s, rolled up beyond rollup_age_deg: what the blade points see and what
         convects the markers (one roll-up for both)."""
         st = self.settings
-        ring = None if st.rollup_age_deg < 0 else int(round(st.rollup_age_deg / 360.0 * st.n_azimuth))
-        return self.wake.lattice(s, first_ring=first_ring, row0=row0, rollup_ring=ring)
+        if st.rollup_age_deg < 0:
+            return self.wake.lattice(s, first_ring=first_ring, row0=row0)
+        ring = int(round(st.rollup_age_deg / 360.0 * st.n_azimuth))
+        return self.wake.lattice(s, first_ring=first_ring, row0=row0, rollup_ring=ring, rollup_strip=self.rollup_strip())
+
+    def rollup_strip(self) -> int:
+        """The roll-up boundary: the strip of largest bound circulation averaged over the revolution, kept
+        until another strip's exceeds it by ROLLUP_HYSTERESIS (one strip for every step and iteration)."""
+        g = np.abs(self.wake.mu).mean(0)
+        best = int(np.argmax(g))
+        if self._rollup_strip is None or g[best] > ROLLUP_HYSTERESIS * g[self._rollup_strip]:
+            self._rollup_strip = best
+        return self._rollup_strip
 
     def core_at_age_m(self, age_steps, floor_m=None):
         """Core radius (m) of the wake velocity at blade points at wake age age_steps (steps): core_m, grown

@@ -62,10 +62,10 @@ class PeriodicWake:
         """(n_rings, Ns) ring strengths of the wake at step i (default: the free wake's rings)."""
         return self.mu[(i - np.arange(self.n_rings if n_rings is None else n_rings)) % self.n]
 
-    def lattice(self, i, first_ring=0, row0=None, rollup_ring=None):
+    def lattice(self, i, first_ring=0, row0=None, rollup_ring=None, rollup_strip=None):
         """(markers, gamma) of the wake at step i, rings first_ring.. (row0 replaces age 0), with
         the far-wake closure rings appended (sources only: never relaxed); rolled up (roll_up) from
-        marker row rollup_ring on, if given."""
+        marker row rollup_ring on, if given, outboard of strip rollup_strip (default: roll_up's)."""
         m = self.markers[i]
         if row0 is not None:
             m = m.copy()
@@ -80,7 +80,7 @@ class PeriodicWake:
             m = np.concatenate([m] + copies)
         gamma = self.ring_gamma(i, self.n_rings + self.n_closure_rings)
         if rollup_ring is not None:
-            m = roll_up(m, gamma, rollup_ring)
+            m = roll_up(m, gamma, rollup_ring, rollup_strip)
         return m[first_ring:], gamma[first_ring:]
 
     def near_wake_quads(self, i):
@@ -111,16 +111,15 @@ class PeriodicWake:
         return self.markers[step, :, -1].copy()
 
 
-def roll_up(markers, gamma, from_row):
+def roll_up(markers, gamma, from_row, peak=None):
     """Tip-vortex roll-up (Betz, ZAMM 12, 1932; Johnson, Rotorcraft Aeromechanics, 2013, Sec. 8.5): for
     marker rows >= from_row, the span nodes outboard of the peak strip move to the centroid of the trailed
     circulation outboard of it, so their trailed legs form one vortex of that strip's circulation.
     markers (J+1, S+1, 3), gamma (J, S); row j takes the strengths of ring min(j, J-1).
 
-    Choice: the peak strip is the one of largest mean |gamma| over the rows given (one revolution of shed
-    strengths in a lattice), one boundary for every row: the vortex is then continuous in azimuth and from
-    one iteration to the next (a per-row peak jumps between strips where the loading is flat, and the
-    coupled solution stopped converging). Legs of the sign opposite to the tip vortex's (negative tip
+    peak: the boundary strip; default the one of largest mean |gamma| over the rows given (one boundary
+    for every row: a per-row peak jumps between strips where the loading is flat, and the coupled solution
+    stopped converging; the free wake passes one strip for all its steps, FreeWakeInflow.rollup_strip). Legs of the sign opposite to the tip vortex's (negative tip
     loading) move with it but do not weight the centroid, which keeps it within the outboard nodes."""
     m = np.array(markers, dtype=float, copy=True)
     nj = gamma.shape[0]
@@ -128,7 +127,7 @@ def roll_up(markers, gamma, from_row):
     if rows.size == 0 or nj == 0:
         return m
     g = gamma[np.minimum(rows, nj - 1)]  # (R, S)
-    peak = int(np.argmax(np.abs(gamma).mean(0)))
+    peak = int(np.argmax(np.abs(gamma).mean(0))) if peak is None else int(peak)
     sign = np.sign(gamma[:, peak].mean())
     gp = np.zeros((rows.size, g.shape[1] + 2))
     gp[:, 1:-1] = g
