@@ -42,7 +42,8 @@ def test_bvi_events_both_sides(coupled):
     n = hf.size
     # Two-sided: HART II measured 0.02 (advancing) and 0.03 (retreating) peak to peak at 0.87 R; the point-
     # sampled quasi-steady model gave 0.34 / 0.13 (>= 10/rev) on this case, the gust model 0.029 / 0.029 here
-    # (>= 7/rev; measured 2026-12-17); the upper bound fails an airload 3x too large.
+    # without the tip-vortex roll-up (>= 7/rev; measured 2026-12-17); the upper bound fails an airload 3x too
+    # large.
     assert 0.01 <= np.ptp(hf[: n // 2]) <= 0.08  # advancing side, psi 0-180 deg
     assert 0.01 <= np.ptp(hf[n // 2:]) <= 0.08  # retreating side
     assert abs(sol.thrust_n - case.trim.thrust_n) < 5.0
@@ -90,12 +91,13 @@ def test_section_gust_converges_in_substeps(coupled):
 
 
 @pytest.mark.slow
-def test_tip_vortex_rollup_converges_on_the_coarse_case():
-    """The roll-up switch (bem.rollup_age_deg 30: tip vortex at the blade points and in the markers' own
-    convection) on the coarse case: the coupled solution converges, trimmed, with BVI events on both sides
-    within the same two-sided bounds. Measured 2026-12-17: 7 passes, >= 10/rev peak-to-peak 0.046 / 0.033,
-    largest events at psi 20 and 325 deg (10 and 325 without roll-up). (The default case does not converge
-    with it: docs/AIRLOADS.md.)"""
+@pytest.mark.parametrize("rollup_age_deg", [30.0, -1.0])
+def test_tip_vortex_rollup_converges_on_the_coarse_case(rollup_age_deg):
+    """The roll-up (bem.rollup_age_deg 30, the default: tip vortex at the blade points and in the markers' own
+    convection) and the unrolled sheet (-1, the paper's) on the coarse case: the coupled solution converges,
+    trimmed, with BVI events on both sides within the same two-sided bounds. Measured 2026-12-18: 6 passes
+    either way; >= 10/rev peak-to-peak 0.048 / 0.033 rolled up, 0.031 / 0.029 unrolled; largest events at psi
+    20 and 325 deg rolled up, 10 and 325 unrolled (the default case's: docs/AIRLOADS.md)."""
     from bvi_rotor_sim.bem.free_wake import FreeWakeInflow, settings_from_case
     from bvi_rotor_sim.bvi_content import bvi_content
     from bvi_rotor_sim.case import GUST_AIRLOADS, load_case
@@ -103,7 +105,7 @@ def test_tip_vortex_rollup_converges_on_the_coarse_case():
 
     case = load_case(ROOT / "src/bvi_rotor_sim/config/hart2_coarse.yaml").replace(**GUST_AIRLOADS)
     st = settings_from_case(case, n_chordwise_per_side=6, n_spanwise=8, n_spirals=1, wake_velocity_stride=1,
-                            wake_velocity_stride_old=1, max_iterations=8, rollup_age_deg=30.0)
+                            wake_velocity_stride_old=1, max_iterations=8, rollup_age_deg=rollup_age_deg)
     sol = solve_rotor(case, inflow=FreeWakeInflow.from_case(case, st))
     assert sol.converged, sol.message
     assert abs(sol.thrust_n - case.trim.thrust_n) < 5.0

@@ -148,9 +148,11 @@ class BemSection:
     # Roll-up of the trailed wake outboard of the peak loading into one tip vortex from this wake age (deg;
     # < 0: off, the paper's sheet), for the blade points and the markers' own convection alike (wake.roll_up;
     # 30 deg is the age by which free-vortex wake methods take the tip vortex as formed, Leishman, Principles
-    # of Helicopter Aerodynamics, 2nd ed., Ch. 10). Choice: off. Measured at 30 deg: the coarse case converges
-    # (7 passes) but the default case does not (d_mu cycling between 7e-3 and 0.12 over 17 passes).
-    rollup_age_deg: float = _key("float", -1.0, 360.0, -1.0)
+    # of Helicopter Aerodynamics, 2nd ed., Ch. 10). Choice: 30 deg. With it the default case's advancing BVI
+    # event lies at psi 66 deg and its >= 10/rev peak-to-peak is 0.033 / 0.029 (HART II: near 50 deg,
+    # ~0.02 / 0.03); without it the event is at psi 2 deg, where the blade passes the unrolled inboard sheet
+    # (docs/AIRLOADS.md). The paper's model: -1.
+    rollup_age_deg: float = _key("float", -1.0, 360.0, 30.0)
     # Wake convergence against the core: markers' RMS change per iteration (first revolution of age) at most
     # this fraction of vortex_core_radius_m. Choice: 0.2, the miss distances then settle to a fifth of the
     # core that shapes the BVI pulse (5e-3 R alone is 0.83 of a 0.1 c core here); 0: off.
@@ -297,9 +299,11 @@ SECTIONS = {f.name: f.type for f in dataclasses.fields(RotorCase) if f.name not 
 # case.replace(**PAPER_AIRLOADS), or the same keys in a case file (aero.gust_model: quasi_steady,
 # bem.core_model: rankine, bem.core_growth: false, bem.wake_tolerance_core_fraction: 0).
 GUST_AIRLOADS = dict(aero=dict(gust_model="indicial"),
-                     bem=dict(core_model="vatistas", core_growth=True, wake_tolerance_core_fraction=0.2))
+                     bem=dict(core_model="vatistas", core_growth=True, wake_tolerance_core_fraction=0.2,
+                              rollup_age_deg=30.0))
 PAPER_AIRLOADS = dict(aero=dict(gust_model="quasi_steady"),
-                      bem=dict(core_model="rankine", core_growth=False, wake_tolerance_core_fraction=0.0))
+                      bem=dict(core_model="rankine", core_growth=False, wake_tolerance_core_fraction=0.0,
+                               rollup_age_deg=-1.0))
 
 
 def _section_fields(sec):
