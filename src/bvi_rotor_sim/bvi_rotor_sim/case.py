@@ -149,7 +149,7 @@ class BemSection:
     # < 0: off, the paper's sheet), for the blade points and the markers' own convection alike (wake.roll_up;
     # 30 deg is the age by which free-vortex wake methods take the tip vortex as formed, Leishman, Principles
     # of Helicopter Aerodynamics, 2nd ed., Ch. 10). Choice: 30 deg. With it the default case's advancing BVI
-    # event lies at psi 66 deg and its >= 10/rev peak-to-peak is 0.033 / 0.029 (HART II: near 50 deg,
+    # event lies at psi 58 deg and its >= 10/rev peak-to-peak is 0.041 / 0.027 (HART II: near 50 deg,
     # ~0.02 / 0.03); without it the event is at psi 2 deg, where the blade passes the unrolled inboard sheet
     # (docs/AIRLOADS.md). The paper's model: -1.
     rollup_age_deg: float = _key("float", -1.0, 360.0, 30.0)
