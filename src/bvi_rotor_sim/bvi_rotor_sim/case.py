@@ -148,11 +148,11 @@ class BemSection:
     # Roll-up of the trailed wake outboard of the peak loading into one tip vortex from this wake age (deg;
     # < 0: off, the paper's sheet), for the blade points and the markers' own convection alike (wake.roll_up;
     # 30 deg is the age by which free-vortex wake methods take the tip vortex as formed, Leishman, Principles
-    # of Helicopter Aerodynamics, 2nd ed., Ch. 10). Choice: 30 deg. With it the default case's advancing BVI
-    # event lies at psi 58 deg and its >= 10/rev peak-to-peak is 0.041 / 0.027 (HART II: near 50 deg,
-    # ~0.02 / 0.03); without it the event is at psi 2 deg, where the blade passes the unrolled inboard sheet
-    # (docs/AIRLOADS.md). The paper's model: -1.
-    rollup_age_deg: float = _key("float", -1.0, 360.0, 30.0)
+    # of Helicopter Aerodynamics, 2nd ed., Ch. 10). Choice: off unless the case file sets it; hart2_default.yaml
+    # sets 30 (its BVI events then lie where HART II has them, docs/AIRLOADS.md). hart2_coarse.yaml keeps the
+    # sheet: its own wake does not converge rolled up (30 passes, inflow change cycling 0.2-0.4, measured
+    # 2026-12-18), and the quick demo and CI run on it.
+    rollup_age_deg: float = _key("float", -1.0, 360.0, -1.0)
     # Wake convergence against the core: markers' RMS change per iteration (first revolution of age) at most
     # this fraction of vortex_core_radius_m. Choice: 0.2, the miss distances then settle to a fifth of the
     # core that shapes the BVI pulse (5e-3 R alone is 0.83 of a 0.1 c core here); 0: off.

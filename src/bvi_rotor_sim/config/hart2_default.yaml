@@ -64,6 +64,7 @@ bem:
   vortex_core_radius_m: 0.0121    # choice: 10 % chord Rankine core
   coupling_tolerance: 2.0e-2      # solver.inflow_tolerance for the free-wake inflow: RMS change of the free-wake inflow between coupled passes; the discrete tip vortices passing the blades keep it at ~1e-2 (measured 0.0198 after 6 passes, coarse), 1e-4 is for the smooth momentum/Drees models
   wake_iterations_per_pass: 3     # wake relaxations per coupling pass once a wake exists; the pass loop ends when wake (its own tolerance), blade response and trim have all converged
+  rollup_age_deg: 30              # tip-vortex roll-up from 30 deg of wake age (Leishman, Ch. 10); with it the BVI events lie at psi 58 / 320 deg (HART II: near 50 / 305), without it (-1) the advancing one at psi 2 deg (docs/AIRLOADS.md)
 hhc:                              # higher-harmonic root pitch added to the trim controls: amplitude cos(harmonic psi - phase)
   harmonic: 3                     # per rev (HART II: 3/rev)
   amplitude_deg: 0.0              # 0 = off (the baseline); HART II: 0.8
