@@ -9,3 +9,4 @@ bvi_acoustics:
     map_n_y: 0
     upsample: 0                   # 0 = the F1A core's default
     n_samples: 0                  # 0 = n_tau
+    interpolate_segments: true    # a settling surface on the line of the last two evaluated in full: from their signals
