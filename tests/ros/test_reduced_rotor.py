@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from tests.conftest import requires_ros
+from tests.conftest import ROOT, requires_ros
 from tests.ros.helpers import InProcessNode, start, stop
 from tests.ros.test_command_auth import COARSE, _env
 
@@ -59,7 +59,10 @@ class Loop(InProcessNode):
                                                   topic_qos("/atr/torque_command"))
 
 
-def test_a_command_moves_the_fields_through_the_reduced_model_then_its_solution_follows(tmp_path):
+@pytest.mark.parametrize("settling", ["paced", "slow"])
+def test_a_command_moves_the_fields_through_the_reduced_model_then_its_solution_follows(tmp_path, settling):
+    """slow: each settling revolution takes 0.4 s (tests/ros/slow_rotor.py), so the command's solution (about a
+    second) comes before the command has settled; it must wait for the last settling revolution, not be lost."""
     from bvi_atr_controller.reduced import Settling, fields_of, torsion_floquet_multiplier
     from bvi_rotor_sim.case import load_case
     from bvi_rotor_sim.inflow import make_inflow
@@ -70,9 +73,11 @@ def test_a_command_moves_the_fields_through_the_reduced_model_then_its_solution_
     n_psi = case.discretisation.n_azimuth
     uncontrolled = solve_rotor(case, model="torsion_only", inflow=make_inflow("uniform", case))
     stem, fields = _case_fields(tmp_path, uncontrolled)
-    settling = Settling(torsion_floquet_multiplier(torsion_operator(case, uncontrolled)))
+    law = Settling(torsion_floquet_multiplier(torsion_operator(case, uncontrolled)))
     log = tmp_path / "rotor.log"
-    rotor = start([sys.executable, "-m", "bvi_rotor_sim.node", "--ros-args", "-p", f"case_file:={COARSE}",
+    program = ([str(ROOT / "tests/ros/slow_rotor.py"), "0.4", "--method", "_advance_transition"]
+               if settling == "slow" else ["-m", "bvi_rotor_sim.node"])
+    rotor = start([sys.executable, *program, "--ros-args", "-p", f"case_file:={COARSE}",
                    "-p", "inflow:=uniform", "-p", "pace:=4.0", "-p", "wait_for_subscribers:=1",
                    "-p", f"cache_dir:={tmp_path / 'cache'}"], _env(), log)
     loop = None
@@ -102,7 +107,7 @@ def test_a_command_moves_the_fields_through_the_reduced_model_then_its_solution_
     assert all(s.response_model == "uniform" and math.isnan(s.reduced_model_error)
                for s in states if s.control_step == 0)
     reduced = [s for s in states if s.response_model == "reduced"]
-    n_settle = settling.revolutions_to(0.99)
+    n_settle = law.revolutions_to(0.99)
     assert len(reduced) >= n_settle and all(s.control_step == 1 for s in reduced)
     assert np.allclose(reduced[0].torque_nm, 1.0)  # the command's torques at once
     # revolution k after the command: settled(k) of the way from the uncontrolled fields to the prediction
@@ -110,7 +115,7 @@ def test_a_command_moves_the_fields_through_the_reduced_model_then_its_solution_
     target = fields(u)["cn_m2"]
     shape = prev.shape
     for k, s in enumerate(reduced[:n_settle + 2], start=1):
-        settled = 1.0 if k >= n_settle else settling.settled(k)
+        settled = 1.0 if k >= n_settle else law.settled(k)
         want = prev + settled * (target - prev)
         got = np.asarray(s.cn_m2).reshape(shape)
         assert np.max(np.abs(got - want)) < 1e-5 * np.max(np.abs(target - prev)), k

@@ -191,6 +191,7 @@ class RotorSimNode:
         self.transition = None  # a command moving the fields: dict(prev, target, n, n_settle)
         self._predicted = {}  # control step -> the reduced model's fields for it (until its free-wake check)
         self._check_wanted = None  # (control step, torque) of the newest command applied by the reduced model
+        self._held_check = None  # (control step, solution, wall s) of a check that came before its command settled
         self.response_model = self.p["inflow"]
         self.reduced_error = float("nan")
         self._fresh = False
@@ -340,7 +341,7 @@ class RotorSimNode:
 
     def _checked(self, step: int, out):
         """A free-wake solution of a command applied through the reduced model: the model's error for it;
-        published if the command is still in force (and has settled)."""
+        published once the command has settled, if it is still in force."""
         target = self._predicted.pop(step, None)
         if not out.ok:
             self.node.get_logger().error(f"check of control step {step} on its {self.p['inflow']} solution: {out.error}")
@@ -358,8 +359,20 @@ class RotorSimNode:
         why = solution_violation(self.case, self.uncontrolled, hf)
         self._log(f"check of control step {step} on its {self.p['inflow']} solution ({out.wall_s:.1f} s): {note}"
                   + (f"; {why}" if why else ""))
-        if step == self.step and self.transition is None and not why:
-            self.solution, self.wall_s, self._fresh = hf, out.wall_s, True
+        if step == self.step and not why:
+            # a check faster than the settling revolutions waits for the last of them (_adopt_check)
+            self._held_check = (step, hf, out.wall_s)
+            self._adopt_check()
+
+    def _adopt_check(self):
+        """Publish the checked free-wake solution from the next revolution on, once its command has settled
+        and is still in force."""
+        if self._held_check is None or self.transition is not None:
+            return
+        step, hf, wall_s = self._held_check
+        self._held_check = None
+        if step == self.step:
+            self.solution, self.wall_s, self._fresh = hf, wall_s, True
             self.response_model = self.p["inflow"]
             self._published = 0
 
@@ -519,6 +532,7 @@ class RotorSimNode:
             spin(0.0)
             self.failed = ""
             self._collect()
+            self._adopt_check()
             if self.reduced is not None and self.pending is not None and self.pending.control_step != self.step:
                 self._apply_reduced()
             if self.job is None:
