@@ -67,3 +67,67 @@ def test_tree_error_small_and_falling_with_ratio():
         e1 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=ratio).velocity(tgt), ref)
         e2 = _rms_rel(LatticeTree([(m, g)], 0.01, block=block, far_ratio=2 * ratio).velocity(tgt), ref)
         assert e1 < 0.005 and e2 < e1 / 4, (block, e1, e2)
+
+
+def _reference_blocks(markers, gamma, block):
+    """The vectorised numpy split of one lattice into blocks (padded with zero rings): per-block segments
+    (as lattice_segments of the block's own rings), centroids, radii, dipole moments and quadrupole
+    tensors on the (qj, qs) block grid, and the number of segments per block."""
+    nj, ns = gamma.shape
+    ba, bs = min(block[0], nj), min(block[1], ns)
+    pj, ps = -(-nj // ba) * ba, -(-ns // bs) * bs
+    rows = np.minimum(np.arange(pj + 1), nj)
+    cols = np.minimum(np.arange(ps + 1), ns)
+    m = markers[rows][:, cols]
+    g = np.zeros((pj, ps))
+    g[:nj, :ns] = gamma
+    qj, qs = pj // ba, ps // bs
+    ri = (np.arange(qj)[:, None] * ba + np.arange(ba + 1)[None, :])  # (qj, ba+1)
+    ci = (np.arange(qs)[:, None] * bs + np.arange(bs + 1)[None, :])  # (qs, bs+1)
+    sub = m[ri[:, None, :, None], ci[None, :, None, :]]  # (qj, qs, ba+1, bs+1, 3)
+    gs = g.reshape(qj, ba, qs, bs).transpose(0, 2, 1, 3)  # (qj, qs, ba, bs)
+    gp = np.zeros((qj, qs, ba + 2, bs))
+    gp[:, :, 1:-1] = gs
+    g1 = gp[:, :, 1:] - gp[:, :, :-1]  # spanwise rows
+    gq = np.zeros((qj, qs, ba, bs + 2))
+    gq[:, :, :, 1:-1] = gs
+    g2 = gq[:, :, :, :-1] - gq[:, :, :, 1:]  # trailing columns
+    nb_ = qj * qs
+    a = np.concatenate([sub[:, :, :, :-1].reshape(nb_, -1, 3), sub[:, :, :-1, :].reshape(nb_, -1, 3)], 1)
+    b = np.concatenate([sub[:, :, :, 1:].reshape(nb_, -1, 3), sub[:, :, 1:, :].reshape(nb_, -1, 3)], 1)
+    gg = np.concatenate([g1.reshape(nb_, -1), g2.reshape(nb_, -1)], 1)
+    area = 0.5 * np.cross(sub[:, :, 1:, 1:] - sub[:, :, :-1, :-1], sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:])
+    ring_m = gs[..., None] * area  # (qj, qs, ba, bs, 3) ring dipoles
+    mom = ring_m.sum((2, 3))
+    flat = sub.reshape(qj, qs, -1, 3)
+    cen = flat.mean(2)
+    rad = np.sqrt(((flat - cen[:, :, None]) ** 2).sum(-1).max(2))
+    ring_c = 0.25 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, :-1] + sub[:, :, 1:, :-1] + sub[:, :, :-1, 1:])
+    d = ring_c - cen[:, :, None, None]
+    quad = np.einsum("abijk,abijl->abkl", d, ring_m)  # sum (y - c) (x) m
+    side_a = 0.5 * (sub[:, :, 1:, 1:] + sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:] - sub[:, :, :-1, :-1])
+    side_b = 0.5 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, 1:] - sub[:, :, 1:, :-1] - sub[:, :, :-1, :-1])
+    second = (np.einsum("abiju,abijv->abijuv", d, d) + (np.einsum("abiju,abijv->abijuv", side_a, side_a)
+                                                          + np.einsum("abiju,abijv->abijuv", side_b, side_b)) / 12.0)
+    octu = np.einsum("abijuv,abijw->abuvw", second, ring_m)  # sum [(y - c)(y - c) + I_ring] (x) m
+    age = np.broadcast_to(rows[ri][:, None, :, None].astype(float), sub.shape[:-1])  # marker row of each node
+    seg_age = np.concatenate([age[:, :, :, :-1].reshape(nb_, -1), 0.5 * (age[:, :, :-1, :] + age[:, :, 1:, :])
+                              .reshape(nb_, -1)], 1)  # spanwise rows at their row, trailed legs mid-ring
+    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, quad, octu, a.shape[1], seg_age.ravel()
+
+
+def test_block_split_equals_the_vectorised_reference():
+    """The loop split of a lattice into blocks (segments, centres, radii, dipole, quadrupole and octupole
+    moments, segment ages) equals an independent vectorised formulation of the same sums, on lattices whose
+    sizes are and are not multiples of the block (padding rings)."""
+    from bvi_rotor_sim.bem.lattice_tree import _lattice_blocks
+    m, g = _wavy_lattice()
+    rng = np.random.default_rng(7)
+    for mk, gk in ((m, g), (m[:12, :6], g[:11, :5]), (rng.normal(size=(8, 5, 3)), rng.normal(size=(7, 4)))):
+        for block in ((3, 3), (2, 2), (4, 3)):
+            want = _reference_blocks(mk, gk, block)
+            got = _lattice_blocks(mk, gk, block)
+            for k, (x, y) in enumerate(zip(want, got)):
+                x, y = np.asarray(x), np.asarray(y)
+                assert x.shape == y.shape, (k, block, x.shape, y.shape)
+                assert np.abs(x - y).max() <= 1e-12 * max(1.0, np.abs(x).max()), (k, block)

@@ -20,50 +20,123 @@ _NEAR = 2048  # near leaves collected per target group, merged into contiguous s
 
 
 def _lattice_blocks(markers, gamma, block):
-    """Vectorised split of one lattice into blocks (padded with zero rings): per-block segments
-    (as lattice_segments of the block's own rings), centroids, radii, dipole moments and quadrupole
-    tensors on the (qj, qs) block grid, and the number of segments per block."""
+    """Split of one lattice into blocks of block = (ages, strips) rings (padded with zero rings): per-block
+    segments (as lattice_segments of the block's own rings), centroids, radii, dipole moments, quadrupole and
+    octupole tensors on the (qj, qs) block grid, the number of segments per block and each segment's age."""
+    markers = np.ascontiguousarray(markers, dtype=np.float64)
+    gamma = np.ascontiguousarray(gamma, dtype=np.float64)
     nj, ns = gamma.shape
     ba, bs = min(block[0], nj), min(block[1], ns)
-    pj, ps = -(-nj // ba) * ba, -(-ns // bs) * bs
-    rows = np.minimum(np.arange(pj + 1), nj)
-    cols = np.minimum(np.arange(ps + 1), ns)
-    m = markers[rows][:, cols]
-    g = np.zeros((pj, ps))
-    g[:nj, :ns] = gamma
-    qj, qs = pj // ba, ps // bs
-    ri = (np.arange(qj)[:, None] * ba + np.arange(ba + 1)[None, :])  # (qj, ba+1)
-    ci = (np.arange(qs)[:, None] * bs + np.arange(bs + 1)[None, :])  # (qs, bs+1)
-    sub = m[ri[:, None, :, None], ci[None, :, None, :]]  # (qj, qs, ba+1, bs+1, 3)
-    gs = g.reshape(qj, ba, qs, bs).transpose(0, 2, 1, 3)  # (qj, qs, ba, bs)
-    gp = np.zeros((qj, qs, ba + 2, bs))
-    gp[:, :, 1:-1] = gs
-    g1 = gp[:, :, 1:] - gp[:, :, :-1]  # spanwise rows
-    gq = np.zeros((qj, qs, ba, bs + 2))
-    gq[:, :, :, 1:-1] = gs
-    g2 = gq[:, :, :, :-1] - gq[:, :, :, 1:]  # trailing columns
+    a, b, g, cen, rad, mom, quad, octu, age = _blocks(markers, gamma, ba, bs)
+    return a.reshape(-1, 3), b.reshape(-1, 3), g.ravel(), cen, rad, mom, quad, octu, a.shape[1], age.ravel()
+
+
+@nb.njit(cache=True)
+def _blocks(markers, gamma, ba, bs):
+    """_lattice_blocks' arrays, block by block. Block (p, q) has the marker rows p ba .. p ba + ba and columns
+    q bs .. q bs + bs (clipped to the lattice: the padding rings have zero strength and zero area). Its segments:
+    the spanwise rows i = 0..ba (strength gamma[i] - gamma[i - 1] of its own rings), then the trailed columns
+    j = 0..bs (gamma[j - 1] - gamma[j]); each ring's dipole m = Gamma A, A = (d1 x d2) / 2 over its diagonals,
+    at its corner mean y; Q = sum (y - c) (x) m, O = sum [(y - c) (x) (y - c) + I_ring] (x) m with
+    I_ring = (s_a s_a + s_b s_b) / 12 over the ring's mid-side vectors."""
+    nj, ns = gamma.shape
+    qj, qs = -(-nj // ba), -(-ns // bs)
+    per = (ba + 1) * bs + ba * (bs + 1)
     nb_ = qj * qs
-    a = np.concatenate([sub[:, :, :, :-1].reshape(nb_, -1, 3), sub[:, :, :-1, :].reshape(nb_, -1, 3)], 1)
-    b = np.concatenate([sub[:, :, :, 1:].reshape(nb_, -1, 3), sub[:, :, 1:, :].reshape(nb_, -1, 3)], 1)
-    gg = np.concatenate([g1.reshape(nb_, -1), g2.reshape(nb_, -1)], 1)
-    area = 0.5 * np.cross(sub[:, :, 1:, 1:] - sub[:, :, :-1, :-1], sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:])
-    ring_m = gs[..., None] * area  # (qj, qs, ba, bs, 3) ring dipoles
-    mom = ring_m.sum((2, 3))
-    flat = sub.reshape(qj, qs, -1, 3)
-    cen = flat.mean(2)
-    rad = np.sqrt(((flat - cen[:, :, None]) ** 2).sum(-1).max(2))
-    ring_c = 0.25 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, :-1] + sub[:, :, 1:, :-1] + sub[:, :, :-1, 1:])
-    d = ring_c - cen[:, :, None, None]
-    quad = np.einsum("abijk,abijl->abkl", d, ring_m)  # sum (y - c) (x) m
-    side_a = 0.5 * (sub[:, :, 1:, 1:] + sub[:, :, 1:, :-1] - sub[:, :, :-1, 1:] - sub[:, :, :-1, :-1])
-    side_b = 0.5 * (sub[:, :, 1:, 1:] + sub[:, :, :-1, 1:] - sub[:, :, 1:, :-1] - sub[:, :, :-1, :-1])
-    second = (np.einsum("abiju,abijv->abijuv", d, d) + (np.einsum("abiju,abijv->abijuv", side_a, side_a)
-                                                          + np.einsum("abiju,abijv->abijuv", side_b, side_b)) / 12.0)
-    octu = np.einsum("abijuv,abijw->abuvw", second, ring_m)  # sum [(y - c)(y - c) + I_ring] (x) m
-    age = np.broadcast_to(rows[ri][:, None, :, None].astype(float), sub.shape[:-1])  # marker row of each node
-    seg_age = np.concatenate([age[:, :, :, :-1].reshape(nb_, -1), 0.5 * (age[:, :, :-1, :] + age[:, :, 1:, :])
-                              .reshape(nb_, -1)], 1)  # spanwise rows at their row, trailed legs mid-ring
-    return a.reshape(-1, 3), b.reshape(-1, 3), gg.ravel(), cen, rad, mom, quad, octu, a.shape[1], seg_age.ravel()
+    a = np.empty((nb_, per, 3))
+    b = np.empty((nb_, per, 3))
+    g = np.empty((nb_, per))
+    age = np.empty((nb_, per))
+    cen = np.zeros((qj, qs, 3))
+    rad = np.zeros((qj, qs))
+    mom = np.zeros((qj, qs, 3))
+    quad = np.zeros((qj, qs, 3, 3))
+    octu = np.zeros((qj, qs, 3, 3, 3))
+    sub = np.empty((ba + 1, bs + 1, 3))
+    gs = np.zeros((ba, bs))
+    row = np.empty(ba + 1)
+    for p in range(qj):
+        for q in range(qs):
+            k = p * qs + q
+            for i in range(ba + 1):
+                r = min(p * ba + i, nj)
+                row[i] = r
+                for j in range(bs + 1):
+                    c = min(q * bs + j, ns)
+                    for u in range(3):
+                        sub[i, j, u] = markers[r, c, u]
+            for i in range(ba):
+                for j in range(bs):
+                    r, c = p * ba + i, q * bs + j
+                    gs[i, j] = gamma[r, c] if r < nj and c < ns else 0.0
+            n = 0
+            for i in range(ba + 1):  # spanwise rows
+                for j in range(bs):
+                    gv = 0.0
+                    if i < ba:
+                        gv += gs[i, j]
+                    if i > 0:
+                        gv -= gs[i - 1, j]
+                    for u in range(3):
+                        a[k, n, u] = sub[i, j, u]
+                        b[k, n, u] = sub[i, j + 1, u]
+                    g[k, n] = gv
+                    age[k, n] = row[i]
+                    n += 1
+            for i in range(ba):  # trailed columns
+                for j in range(bs + 1):
+                    gv = 0.0
+                    if j > 0:
+                        gv += gs[i, j - 1]
+                    if j < bs:
+                        gv -= gs[i, j]
+                    for u in range(3):
+                        a[k, n, u] = sub[i, j, u]
+                        b[k, n, u] = sub[i + 1, j, u]
+                    g[k, n] = gv
+                    age[k, n] = 0.5 * (row[i] + row[i + 1])
+                    n += 1
+            c0 = np.zeros(3)
+            for i in range(ba + 1):
+                for j in range(bs + 1):
+                    for u in range(3):
+                        c0[u] += sub[i, j, u]
+            c0 /= (ba + 1) * (bs + 1)
+            r2 = 0.0
+            for i in range(ba + 1):
+                for j in range(bs + 1):
+                    e = 0.0
+                    for u in range(3):
+                        e += (sub[i, j, u] - c0[u]) ** 2
+                    r2 = max(r2, e)
+            cen[p, q] = c0
+            rad[p, q] = np.sqrt(r2)
+            d1 = np.empty(3)
+            d2 = np.empty(3)
+            m = np.empty(3)
+            d = np.empty(3)
+            sa = np.empty(3)
+            sb = np.empty(3)
+            for i in range(ba):
+                for j in range(bs):
+                    for u in range(3):
+                        d1[u] = sub[i + 1, j + 1, u] - sub[i, j, u]
+                        d2[u] = sub[i + 1, j, u] - sub[i, j + 1, u]
+                        d[u] = 0.25 * (sub[i + 1, j + 1, u] + sub[i, j, u] + sub[i + 1, j, u] + sub[i, j + 1, u]) - c0[u]
+                        sa[u] = 0.5 * (sub[i + 1, j + 1, u] + sub[i + 1, j, u] - sub[i, j + 1, u] - sub[i, j, u])
+                        sb[u] = 0.5 * (sub[i + 1, j + 1, u] + sub[i, j + 1, u] - sub[i + 1, j, u] - sub[i, j, u])
+                    gv = gs[i, j]
+                    m[0] = gv * 0.5 * (d1[1] * d2[2] - d1[2] * d2[1])
+                    m[1] = gv * 0.5 * (d1[2] * d2[0] - d1[0] * d2[2])
+                    m[2] = gv * 0.5 * (d1[0] * d2[1] - d1[1] * d2[0])
+                    for u in range(3):
+                        mom[p, q, u] += m[u]
+                        for v in range(3):
+                            quad[p, q, u, v] += d[u] * m[v]
+                            sec = d[u] * d[v] + (sa[u] * sa[v] + sb[u] * sb[v]) / 12.0
+                            for w in range(3):
+                                octu[p, q, u, v, w] += sec * m[w]
+    return a, b, g, cen, rad, mom, quad, octu, age
 
 
 @nb.njit(cache=True)
@@ -293,7 +366,21 @@ def _tree_kernel(tx, ty, tz, gstart, roots, cx, cy, cz, far_r, mx, my, mz, quad,
         stack = np.empty(_STACK, dtype=np.int64)
         near0 = np.empty(_NEAR, dtype=np.int64)
         near1 = np.empty(_NEAR, dtype=np.int64)
-        acc = np.zeros((m, 3))
+        acc = np.zeros((m, 3))  # near field, float64 sums of float32 segment runs
+        # The group's targets as float32 SoA padded to _GROUP (the last repeated), and their far field summed in
+        # float32: loops of constant trip count over them vectorise whole (measured 1.2-1.6x the kernel on a
+        # default wake instant; the far field, 37 of its 77 ms, was scalar over a variable group size)
+        px = np.empty(_GROUP, dtype=np.float32)
+        py = np.empty(_GROUP, dtype=np.float32)
+        pz = np.empty(_GROUP, dtype=np.float32)
+        for t in range(_GROUP):
+            k = i0 + min(t, m - 1)
+            px[t] = tx[k]
+            py[t] = ty[k]
+            pz[t] = tz[k]
+        fx = np.zeros(_GROUP, dtype=np.float32)
+        fy = np.zeros(_GROUP, dtype=np.float32)
+        fz = np.zeros(_GROUP, dtype=np.float32)
         gx = np.float32(0.0)
         gy = np.float32(0.0)
         gz = np.float32(0.0)
@@ -323,16 +410,24 @@ def _tree_kernel(tx, ty, tz, gstart, roots, cx, cy, cz, far_r, mx, my, mz, quad,
             dy = gy - cy[node]
             dz = gz - cz[node]
             if np.sqrt(dx * dx + dy * dy + dz * dz) - rho > far_r[node]:
-                for t in range(m):
-                    ex = tx[i0 + t] - cx[node]
-                    ey = ty[i0 + t] - cy[node]
-                    ez = tz[i0 + t] - cz[node]
+                cxn = cx[node]
+                cyn = cy[node]
+                czn = cz[node]
+                mxn = mx[node]
+                myn = my[node]
+                mzn = mz[node]
+                qn = quad[node]
+                on = octu[node]
+                for t in range(_GROUP):
+                    ex = px[t] - cxn
+                    ey = py[t] - cyn
+                    ez = pz[t] - czn
                     e2 = ex * ex + ey * ey + ez * ez
-                    ux, uy, uz = _dipole_quadrupole(ex, ey, ez, e2, mx[node], my[node], mz[node], quad[node])
-                    ox, oy, oz = _octupole(ex, ey, ez, e2, octu[node])
-                    acc[t, 0] += ux + ox
-                    acc[t, 1] += uy + oy
-                    acc[t, 2] += uz + oz
+                    ux, uy, uz = _dipole_quadrupole(ex, ey, ez, e2, mxn, myn, mzn, qn)
+                    ox, oy, oz = _octupole(ex, ey, ez, e2, on)
+                    fx[t] += ux + ox
+                    fy[t] += uy + oy
+                    fz[t] += uz + oz
             elif child[node, 0] < 0 and child[node, 1] < 0 and child[node, 2] < 0 and child[node, 3] < 0:
                 if n_near < _NEAR:
                     near0[n_near] = seg0[node]
@@ -368,6 +463,6 @@ def _tree_kernel(tx, ty, tz, gstart, roots, cx, cy, cz, far_r, mx, my, mz, quad,
                     k0 = near0[order[q]]
                     k1 = near1[order[q]]
         for t in range(m):
-            out[i0 + t, 0] = acc[t, 0]
-            out[i0 + t, 1] = acc[t, 1]
-            out[i0 + t, 2] = acc[t, 2]
+            out[i0 + t, 0] = acc[t, 0] + fx[t]
+            out[i0 + t, 1] = acc[t, 1] + fy[t]
+            out[i0 + t, 2] = acc[t, 2] + fz[t]

@@ -12,7 +12,8 @@ import scipy.linalg as sla
 def system_matrix(c_body, c_wake=None, te_upper=None, te_lower=None):
     """A = I/2 - C_body - C_wake K, K the Kutta map from panel potentials to wake jumps."""
     n = c_body.shape[0]
-    a = 0.5 * np.eye(n) - c_body
+    a = np.negative(c_body)
+    a.flat[::n + 1] += 0.5  # the diagonal, without an n x n identity (150 MB at the default resolution)
     if c_wake is not None and c_wake.shape[1]:
         te_upper = np.asarray(te_upper)
         te_lower = np.asarray(te_lower)
