@@ -1,15 +1,16 @@
 """Diagnostic (not a test): does a change of the solver's numerics keep the default case's results?
 
-`solve OUT.pkl [--src CHECKOUT]` solves the default case from rest (only-torsion model, free-wake BEM with
-the case's airload model, trimmed) with the rotor code of CHECKOUT (default: this one), so that a change
-can be solved side by side with the code before it (`git worktree add /tmp/before HEAD~1`), and writes the
-solution with its wall time, coupling passes, wake iterations and factorisations (OUT.json).
+`solve OUT.pkl [--src CHECKOUT] [--setting NAME=VALUE ...]` solves the default case from rest (only-torsion
+model, free-wake BEM with the case's airload model, trimmed) with the rotor code of CHECKOUT (default: this
+one), so that a change can be solved side by side with the code before it (`git worktree add /tmp/before
+HEAD~1`), or with BemSettings fields changed (e.g. wake_relaxation=0.75), and writes the solution with its
+wall time, coupling passes, wake iterations and factorisations (OUT.json).
 `compare BEFORE.pkl AFTER.pkl` prints the differences the free-wake speed work must keep within, each with
 its tolerance: Cn M^2 at 0.87 R (RMS difference over its >= 7/rev peak-to-peak, 2 %), thrust (0.1 %), trim
 controls (0.01 deg), the controller microphone's z (BPF 6-17, 0.2 dB) and the BVISPL of the plane 2.3 m below
 the hub (0.3 dB); exit status 1 if one is exceeded.
 
-    .venv/bin/python validation/same_results.py solve OUT.pkl [--src CHECKOUT] [--case FILE]
+    .venv/bin/python validation/same_results.py solve OUT.pkl [--src CHECKOUT] [--setting NAME=VALUE] [--case FILE]
     .venv/bin/python validation/same_results.py compare BEFORE.pkl AFTER.pkl [--case FILE]
 """
 import argparse
@@ -33,20 +34,22 @@ def _use(checkout: Path):
     sys.path.insert(0, str(ROOT))
 
 
-def solve(out: Path, case_path: Path) -> int:
+def solve(out: Path, case_path: Path, settings=()) -> int:
+    import yaml
     from bvi_rotor_sim.case import load_case
-    from bvi_rotor_sim.inflow import make_inflow
+    from bvi_rotor_sim.bem.free_wake import FreeWakeInflow, settings_from_case
     from bvi_rotor_sim.solver import solve_rotor
     import bvi_rotor_sim
     case = load_case(case_path)
-    fw = make_inflow("free_wake", case)
+    changed = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in settings)}
+    fw = FreeWakeInflow.from_case(case, settings_from_case(case, **changed))  # make_inflow's, with the changes
     fw.progress = lambda h: print(f"  wake iteration {h['iteration']}: d_mu {h['d_mu']:.2e}, d_wake {h['d_wake']:.2e} R, "
                                   f"{h['wall_s']:.0f} s", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     sol = solve_rotor(case, model="torsion_only", inflow=fw)
     wall = time.perf_counter() - t0
     out.write_bytes(pickle.dumps(sol))
-    info = {"code": str(Path(bvi_rotor_sim.__file__).resolve().parents[2]), "wall_s": wall, "converged": bool(sol.converged),
+    info = {"code": str(Path(bvi_rotor_sim.__file__).resolve().parents[2]), "settings": changed, "wall_s": wall, "converged": bool(sol.converged),
             "coupling_passes": len(sol.inflow_history), "wake_iterations": len(fw.history),
             "factorisations": fw.n_factorisations, "factor_s": fw.factor_s}
     out.with_suffix(".json").write_text(json.dumps(info, indent=1))
@@ -96,13 +99,14 @@ def main(argv=None) -> int:
     s.add_argument("out", type=Path)
     s.add_argument("--src", type=Path, default=ROOT, help="the checkout whose rotor code solves")
     s.add_argument("--case", type=Path, default=DEFAULT_CASE)
+    s.add_argument("--setting", action="append", default=[], metavar="NAME=VALUE", help="a BemSettings field")
     c = sub.add_parser("compare")
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
     c.add_argument("--case", type=Path, default=DEFAULT_CASE)
     a = ap.parse_args(argv)
     _use(a.src.resolve() if a.what == "solve" else ROOT)
-    return solve(a.out, a.case) if a.what == "solve" else compare(a.before, a.after, a.case)
+    return solve(a.out, a.case, a.setting) if a.what == "solve" else compare(a.before, a.after, a.case)
 
 
 if __name__ == "__main__":
