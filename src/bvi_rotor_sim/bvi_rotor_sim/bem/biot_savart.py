@@ -172,14 +172,26 @@ def _fill_all(obj, a, b, g, core_m, vatistas=False):
     """SegmentSet fields (float32 structure of arrays about a local origin, so float32 positions
     keep their resolution); zero-strength segments are kept (block offsets stay valid). core_m: a
     radius, or one per segment; vatistas: the n = 2 profile (stored as a negative core2l2)."""
+    a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1, 3)
+    b = np.ascontiguousarray(b, dtype=np.float64).reshape(-1, 3)
+    g = np.ascontiguousarray(g, dtype=np.float64).ravel()
     obj.origin = a.mean(axis=0) if a.shape[0] else np.zeros(3)
-    a = a - obj.origin
-    b = b - obj.origin
-    f = np.float32
-    obj.ax, obj.ay, obj.az = (np.ascontiguousarray(a[:, k], dtype=f) for k in range(3))
-    r0 = b - a
-    obj.r0x, obj.r0y, obj.r0z = (np.ascontiguousarray(r0[:, k], dtype=f) for k in range(3))
-    obj.g4pi = np.ascontiguousarray(g * _INV_4PI, dtype=f)
-    obj.core2l2 = np.ascontiguousarray((-1.0 if vatistas else 1.0) * np.asarray(core_m, float) ** 2
-                                       * (r0 * r0).sum(axis=1), dtype=f)
+    core = np.ascontiguousarray(np.broadcast_to(np.asarray(core_m, dtype=np.float64), g.shape))
+    out = np.empty((8, g.size), dtype=np.float32)
+    _soa(a, b, g, core, obj.origin, -1.0 if vatistas else 1.0, out)
+    obj.ax, obj.ay, obj.az, obj.r0x, obj.r0y, obj.r0z, obj.g4pi, obj.core2l2 = out
     obj.n = int(g.size)
+
+
+@nb.njit(cache=True)
+def _soa(a, b, g, core, origin, sign, out):
+    """_fill_all's rows in one pass: a - origin, b - a, Gamma / (4 pi), sign core^2 |b - a|^2, as float32."""
+    for k in range(g.size):
+        l2 = 0.0
+        for u in range(3):
+            d = b[k, u] - a[k, u]
+            out[u, k] = a[k, u] - origin[u]
+            out[3 + u, k] = d
+            l2 += d * d
+        out[6, k] = g[k] * _INV_4PI
+        out[7, k] = sign * core[k] * core[k] * l2
