@@ -249,9 +249,11 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
                                                env, on_line)
     if "rotor" in nodes:
         readers = 1 + (bag is not None) + ("acoustics" in nodes)  # of /rotor/blade_state: monitor, recorder, acoustics
+        surface_readers = (bag is not None) + ("acoustics" in nodes)
         children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
                                                         {**common, **key, "model": args.model, "inflow": args.inflow,
-                                                         "pace": float(args.pace), "wait_for_subscribers": readers}),
+                                                         "pace": float(args.pace), "wait_for_subscribers": readers,
+                                                         "wait_for_surface_subscribers": surface_readers}),
                                   env, on_line)
     # Choice: with a paced rotor, a gap of two revolution periods in the harmonics is a missed deadline (the
     # acoustics offers it, the controller requests it); as fast as possible (pace 0) there is no deadline

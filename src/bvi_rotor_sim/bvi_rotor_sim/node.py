@@ -57,6 +57,11 @@ PARAMETERS = [
     ("publish_surface", True, "publish /rotor/surface_pressure (needs the BEM surface)", None),
     ("wait_for_subscribers", 0, "before revolution 0, wait for this many /rotor/blade_state subscribers "
      "(e.g. the recorder)", (0, 1000)),
+    # Choice: counted on the surface writer too: a blade-state reader matched says nothing of the same process's
+    # surface reader (DDS matches each writer-reader pair on its own), and a missed first surface leaves the
+    # acoustics without one until the next repeat (surface_every revolutions)
+    ("wait_for_surface_subscribers", 0, "before revolution 0, also wait for this many matched "
+     "/rotor/surface_pressure subscribers (e.g. the acoustics and the recorder)", (0, 1000)),
     ("wait_for_subscribers_s", 30.0, "at most this long (s)", (0.0, 3600.0)),
     # Choice: 200 (11.5 s at real time): the acoustics answers every revolution from the surface in force
     # (BladeState.surface_revolution), so repeats only serve late subscribers; at 10 a paced default rotor
@@ -517,8 +522,9 @@ class RotorSimNode:
                     return
             self.uncontrolled = self.solution  # what the envelope measures the twist change from
             end = time.monotonic() + self.p["wait_for_subscribers_s"]
-            while self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"] and not stop.is_set() \
-                    and time.monotonic() < end:
+            while (self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"]
+                   or self.pub_surface.get_subscription_count() < self.p["wait_for_surface_subscribers"]) \
+                    and not stop.is_set() and time.monotonic() < end:
                 spin(0.05)
             self._loop(stop, spin)
         finally:
