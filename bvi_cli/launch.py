@@ -259,7 +259,9 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
     # acoustics offers it, the controller requests it); as fast as possible (pace 0) there is no deadline
     deadline_s = 2.0 * 2.0 * math.pi / plan["case"].rotor.omega_rad_s / args.pace if args.pace > 0 else 0.0
     if "acoustics" in nodes:
-        acoustic = {"harmonics_deadline_s": deadline_s}
+        # of /acoustics/bpf_harmonics in this launch: the monitor, the recorder, the controller
+        acoustic = {"harmonics_deadline_s": deadline_s,
+                    "wait_for_subscribers": 1 + (bag is not None) + ("controller" in nodes)}
         if plan["quick"]:
             acoustic.update(map_n_x=9, map_n_y=7)
         if args.noise_map_every:

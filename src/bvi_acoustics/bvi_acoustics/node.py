@@ -50,6 +50,11 @@ PARAMETERS = [
      "command's) from their signals; false: every new surface through F1A", None),
     ("harmonics_deadline_s", 0.0, "deadline QoS offered on /acoustics/bpf_harmonics (a longer gap between two "
      "revolutions' harmonics is a missed deadline, counted on /diagnostics); 0 = none", (0.0, 3600.0)),
+    # Choice: the revolutions that come meanwhile wait in the node's queue: a recorder whose harmonics reader
+    # was matched after the first answers (DDS matches each writer-reader pair on its own) lost them for good
+    ("wait_for_subscribers", 0, "before answering the first revolution, wait for this many matched "
+     "/acoustics/bpf_harmonics subscribers (e.g. the recorder and the launcher's monitor)", (0, 1000)),
+    ("wait_for_subscribers_s", 30.0, "at most this long (s) from the first revolution received", (0.0, 3600.0)),
 ]
 
 
@@ -143,6 +148,7 @@ class AcousticsNode:
         self.pending = []  # (surface message, DDS source timestamp ns)
         self._received = 0  # messages the callbacks took
         self.pending_states = []  # (revolution, control_step, surface_revolution, stamp, DDS source timestamp ns)
+        self._readers_since = None  # monotonic time the first revolution came while the readers were awaited
         # /diagnostics: compute per new surface, and wall latency from the rotor's publication of a revolution
         # (its blade state or surface) to the publication of its harmonics; ticks are answered revolutions
         self.timing = TimingStats()
@@ -355,6 +361,20 @@ class AcousticsNode:
             waiting = waiting[-KEEP_WAITING_REVOLUTIONS:]
         self.pending_states = waiting
 
+    def _readers_ready(self) -> bool:
+        """True once wait_for_subscribers readers are matched to the harmonics writer, or wait_for_subscribers_s
+        after the first revolution came (then for good)."""
+        if self._readers_since is False:
+            return True
+        now = time.monotonic()
+        if self._readers_since is None:
+            self._readers_since = now
+        if (self.pub_harm.get_subscription_count() >= self.p["wait_for_subscribers"]
+                or now - self._readers_since > self.p["wait_for_subscribers_s"]):
+            self._readers_since = False
+            return True
+        return False
+
     def run(self, stop):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
@@ -371,7 +391,7 @@ class AcousticsNode:
                         executor.spin_once(timeout_sec=0.0)
                         if self._received == before:
                             break
-                    if (self.pending or self.pending_states) and self.info is not None:
+                    if (self.pending or self.pending_states) and self.info is not None and self._readers_ready():
                         self._drain(stop)
                     self._map()
             except KeyboardInterrupt:  # SIGINT during a surface's computation: that surface is not answered
