@@ -8,19 +8,15 @@ import sys
 import pytest
 
 from tests.conftest import requires_ros
-from tests.ros.helpers import InProcessNode, start, stop
+from tests.ros.helpers import start, stop
 from tests.ros.test_command_auth import COARSE, _env
+from tests.ros.test_watchdog import Observer
 
 pytestmark = [requires_ros, pytest.mark.ros]
 
 
-class Reader(InProcessNode):
-    def __init__(self):
-        from bvi_ros.wire import message_class, topic_qos
-        super().__init__("test_rotor_start_reader")
-        self.states = []
-        self.node.create_subscription(message_class("bvi_msgs/msg/BladeState"), "/rotor/blade_state",
-                                      self.states.append, topic_qos("/rotor/blade_state"))
+class Reader(Observer):
+    """A /rotor/blade_state reader that can add a /rotor/surface_pressure one."""
 
     def read_surface(self):
         from bvi_ros.wire import message_class, topic_qos
