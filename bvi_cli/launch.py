@@ -237,8 +237,15 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
     common = {"case_file": str(plan["case_file"])}
     key = {"command_key_file": plan["command_key"]}  # the rotor applies only what the controller signs with it
     if bag is not None:
-        children["recorder"] = Child("recorder", [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag),
-                                                  "--case", plan["case"].name], env, on_line)
+        rec = children["recorder"] = Child("recorder", [sys.executable, "-m", "bvi_cli.recorder", "--out", str(bag),
+                                                        "--case", plan["case"].name], env, on_line)
+        # Choice: the other nodes start once the recorder's readers exist (at most 30 s): what a node publishes
+        # before its reader is matched is not in the bag, and the acoustics' wait for its matched readers also
+        # counts those of a controller in another launch (the study's control_full stage lost its step 0)
+        end = time.monotonic() + 30.0
+        while rec.alive() and not any(line.startswith("recorder: writing") for line in rec.lines) \
+                and time.monotonic() < end:
+            time.sleep(0.05)
     if "workers" in nodes:
         for k in range(args.workers):
             name = f"w{k + 1}"
