@@ -22,8 +22,10 @@ class Observer(InProcessNode):
         from bvi_ros.wire import message_class, topic_qos
         super().__init__("test_paced_observer")
         self.states, self.timing = [], {}
+        deep = topic_qos("/rotor/blade_state")
+        deep.depth = 1000  # a busy test process must not lose revolutions from its reader's history (70 rev/s)
         self.node.create_subscription(message_class("bvi_msgs/msg/BladeState"), "/rotor/blade_state",
-                                      self.states.append, topic_qos("/rotor/blade_state"))
+                                      self.states.append, deep)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 10)
 
     def _on_diag(self, msg):
