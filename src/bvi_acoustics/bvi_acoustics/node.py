@@ -4,8 +4,9 @@
 Every revolution is answered once: a /rotor/blade_state revolution from the surface it names
 (BladeState.surface_revolution, the solution in force), a /rotor/surface_pressure revolution from its own
 surface. An unchanged surface reuses the last microphone result (no recomputation), so a paced rotor's
-revolutions cost the publication only; a new surface on the line of the last two evaluated in full (a command
-settling through the reduced model) is answered from their signals (evaluate.segment_levels). The noise map is computed in its own process (bvi_ros.background;
+revolutions cost the publication only; a new surface on the line from the surface answered before the last F1A
+evaluation to that one (a command settling through the reduced model) is answered from their signals
+(evaluate.segment_levels), so a command costs one F1A evaluation. The noise map is computed in its own process (bvi_ros.background;
 it compiles at start-up, then maps at nice 5, below the microphones), so a map never delays the
 microphones; while one is computing, the next due map waits for it; a map due on an unchanged surface is
 the last one again; at shutdown the map in flight is finished and published (map_flush_s).
