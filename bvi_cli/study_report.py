@@ -242,6 +242,28 @@ def _identification_lines(title, q) -> list:
     return lines + [""]
 
 
+# The BVI airload model's switchable keys, as the stages' case file has them (each key's choice and reference:
+# bvi_rotor_sim/case.py and docs/AIRLOADS.md), with the paper's model (case.PAPER_AIRLOADS) where it differs.
+AIRLOAD_KEYS = ("aero.gust_model", "bem.gust_chordwise_points", "bem.gust_min_age_deg", "bem.inflow_substeps",
+                "bem.bc_substeps", "bem.core_model", "bem.core_growth", "bem.vortex_core_radius_m",
+                "bem.rollup_age_deg", "bem.wake_tolerance_core_fraction", "hhc.harmonic", "hhc.amplitude_deg",
+                "hhc.phase_deg")
+
+
+def _airload_lines(case_path) -> list:
+    """REPORT.md lines: the airload model the stages ran (AIRLOAD_KEYS of their case file)."""
+    from bvi_rotor_sim.case import PAPER_AIRLOADS, case_values, load_case
+    values = case_values(load_case(case_path))
+    lines = ["## BVI airload model of the stages", "",
+             f"Keys of `{_rel(case_path)}` (each choice and its reference: `src/bvi_rotor_sim/bvi_rotor_sim/case.py`, "
+             "docs/AIRLOADS.md); the paper's model is `bvi_rotor_sim.case.PAPER_AIRLOADS`.", "",
+             "| key | stages | the paper's model |", "|---|---|---|"]
+    for key in AIRLOAD_KEYS:
+        section, name = key.split(".")
+        paper = PAPER_AIRLOADS.get(section, {}).get(name)
+        lines.append(f"| `{key}` | {values[section][name]} | {'' if paper is None else paper} |")
+    return lines + [""]
+
 def _findings(analyses, numbers, closed: dict = None) -> list:
     """Plain statements derived from the numbers: what matches, what does not, and the evidence for why.
     closed: closed-loop stage name -> its Fig (default: the FIGS stages among the analyses)."""
@@ -437,6 +459,7 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
             head.append(f"| {t} | {'yes' if m else '**no**'} | {'yes' if b else '**no**'} | "
                         f"{'yes' if w else '**no**'} |")
         head.append("")
+    head += _airload_lines(cfg.case)
     head += ["## Headline numbers: paper vs ours", "",
              "Flag: **sign** = opposite sign, **x2** = more than a factor 2 apart, ok = within a factor 2.", "",
              "| quantity | paper | ours | ours - paper | unit | flag | note / why | bag and command |",

@@ -763,3 +763,23 @@ def test_stop_in_the_middle_keeps_earlier_outputs(tmp_path, fake_study):
     assert study.read_stamp(state["bags"] / "control_torsion_only")["outcome"].startswith("interrupted after")
     state["stop"] = None
     assert run(config=changed) == 0 and state["ran"][-1] == ["control_torsion_only", "control_full"]
+
+
+def test_report_states_the_airload_model_of_the_case(tmp_path, monkeypatch, no_figures):
+    """The report's airload table holds the stages' case values and the paper's model beside them: the quick
+    study's coarse case keeps the unrolled sheet (-1.0), the default case rolls up from 30 deg. Mutations: the
+    default case's values in the quick report, a key missing, the paper's column empty."""
+    from bvi_cli.study_report import AIRLOAD_KEYS, _airload_lines
+    from bvi_rotor_sim.case import DEFAULT_CASE
+    text = _report(tmp_path, monkeypatch, {"baseline_full": _baseline()})
+    table = text.split("## BVI airload model of the stages")[1].split("\n## ")[0]
+    rows = {r.split("|")[1].strip(" `"): [c.strip() for c in r.split("|")[2:4]] for r in table.splitlines()
+            if r.startswith("| `")}
+    assert list(rows) == list(AIRLOAD_KEYS)
+    assert rows["aero.gust_model"] == ["indicial", "quasi_steady"]
+    assert rows["bem.core_model"] == ["vatistas", "rankine"]
+    assert rows["bem.rollup_age_deg"] == ["-1.0", "-1.0"]
+    assert rows["hhc.amplitude_deg"] == ["0.0", ""]
+    default = {r.split("|")[1].strip(" `"): r.split("|")[2].strip() for r in _airload_lines(DEFAULT_CASE)
+               if r.startswith("| `")}
+    assert default["bem.rollup_age_deg"] == "30.0" and default["bem.inflow_substeps"] == "8"
