@@ -53,6 +53,19 @@ def region_stats(m: dict, diff: np.ndarray, radius_m: float) -> dict:
     return out
 
 
+def map_peaks(m: dict, field: str = "bvispl_db") -> dict:
+    """Where a map (rows y, columns x) is loudest: {region: [level_db, x_m, y_m]} on the whole plane, the advancing
+    side (y > 0) and the retreating side downstream of the hub (y < 0, x > 0), where BVI lobes of a descending
+    rotor lie (the issue's HART II comparison, docs/AIRLOADS.md); a region without points is left out."""
+    x, y, level = np.asarray(m["x_m"]), np.asarray(m["y_m"]), np.asarray(m[field])
+    yy, xx = np.meshgrid(y, x, indexing="ij")
+    out = {}
+    for region, mask in (("plane", np.ones_like(level, bool)), ("advancing", yy > 0), ("retreating", (yy < 0) & (xx > 0))):
+        if mask.any():
+            k = np.flatnonzero(mask)[np.argmax(level[mask])]
+            out[region] = [float(level.flat[k]), float(xx.flat[k]), float(yy.flat[k])]
+    return out
+
 def analyse_bag(bag) -> dict:
     """Everything the report needs from one bag; raises BagError / ValueError naming what is missing."""
     run = load_run(bag)
@@ -114,6 +127,7 @@ def analyse_bag(bag) -> dict:
         out["map_uncontrolled_range"] = {f: [float(np.min(m[f])), float(np.max(m[f]))]
                                          for f in ("bvispl_db", "oaspl_db")}
         out["map_plane_z_m"] = float(m["plane_z_m"])
+        out["map_uncontrolled_peaks"] = map_peaks(m)
     return out
 
 

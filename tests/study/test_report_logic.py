@@ -783,3 +783,27 @@ def test_report_states_the_airload_model_of_the_case(tmp_path, monkeypatch, no_f
     default = {r.split("|")[1].strip(" `"): r.split("|")[2].strip() for r in _airload_lines(DEFAULT_CASE)
                if r.startswith("| `")}
     assert default["bem.rollup_age_deg"] == "30.0" and default["bem.inflow_substeps"] == "8"
+
+
+def test_map_peaks_by_region():
+    """The loudest point of the plane, of the advancing side (y > 0) and of the retreating side downstream of
+    the hub (y < 0, x > 0). Mutations: rows and columns swapped, the retreating region taken upstream (x < 0) or
+    including y = 0, the minimum instead of the maximum."""
+    from bvi_cli.study_analysis import map_peaks
+    m = {"x_m": [-1.0, 0.0, 1.0], "y_m": [-1.0, 0.0, 2.0],
+         "bvispl_db": np.array([[120.0, 99.0, 110.0],    # y = -1: upstream 120 (not retreating), downstream 110
+                                [130.0, 100.0, 101.0],   # y = 0: the plane's maximum, on neither side
+                                [103.0, 105.0, 104.0]])}  # y = 2: advancing side
+    assert map_peaks(m) == {"plane": [130.0, -1.0, 0.0], "advancing": [105.0, 0.0, 2.0],
+                            "retreating": [110.0, 1.0, -1.0]}
+    assert "retreating" not in map_peaks({**m, "x_m": [-3.0, -2.0, -1.0]})
+
+
+def test_findings_state_where_the_baseline_map_is_loudest(tmp_path, monkeypatch, no_figures):
+    b = _baseline()
+    b["map_plane_z_m"] = -2.3
+    b["map_uncontrolled_peaks"] = {"plane": [125.4, -0.5, 1.35], "advancing": [125.4, -0.5, 1.35],
+                                   "retreating": [120.7, 0.5, -0.45]}
+    text = _report(tmp_path, monkeypatch, {"baseline_full": b})
+    assert ("- Baseline BVISPL map -2.30 m from the hub: maximum 125.4 dB at (-0.50, 1.35) m; advancing side 125.4 dB "
+            "at (-0.50, 1.35) m; retreating side 120.7 dB at (0.50, -0.45) m.") in text
