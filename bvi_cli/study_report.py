@@ -276,7 +276,7 @@ def _findings(analyses, numbers, closed: dict = None) -> list:
         peaks = b.get("map_uncontrolled_peaks", {})
         if peaks:
             where = lambda r: f"{peaks[r][0]:.1f} dB at ({peaks[r][1]:.2f}, {peaks[r][2]:.2f}) m"  # noqa: E731
-            out.append(f"- Baseline BVISPL map {b.get('map_plane_z_m', float('nan')):+.2f} m from the hub: maximum "
+            out.append(f"- Baseline BVISPL map (plane z {b.get('map_plane_z_m', float('nan')):+.2f} m): maximum "
                        f"{where('plane')}" + "".join(f"; {r} side {where(r)}" for r in ("advancing", "retreating")
                                                      if r in peaks) + ".")
     closed = closed if closed is not None else {n: FIGS[n] for n in FIGS if n in analyses}

@@ -805,5 +805,5 @@ def test_findings_state_where_the_baseline_map_is_loudest(tmp_path, monkeypatch,
     b["map_uncontrolled_peaks"] = {"plane": [125.4, -0.5, 1.35], "advancing": [125.4, -0.5, 1.35],
                                    "retreating": [120.7, 0.5, -0.45]}
     text = _report(tmp_path, monkeypatch, {"baseline_full": b})
-    assert ("- Baseline BVISPL map -2.30 m from the hub: maximum 125.4 dB at (-0.50, 1.35) m; advancing side 125.4 dB "
+    assert ("- Baseline BVISPL map (plane z -2.30 m): maximum 125.4 dB at (-0.50, 1.35) m; advancing side 125.4 dB "
             "at (-0.50, 1.35) m; retreating side 120.7 dB at (0.50, -0.45) m.") in text
