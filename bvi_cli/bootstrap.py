@@ -190,6 +190,12 @@ def console_script(package: str, name: str) -> Path:
     return WS / "install" / package / "lib" / package / name
 
 
+# What runtime_env sets, as `bvi.py env` exports it for a shell of one's own (BVI_IN_ENV stays out: with it
+# `python3 bvi.py` would skip the bootstrap).
+EXPORTED = ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "PATH", "VIRTUAL_ENV", "RMW_IMPLEMENTATION",
+            "OPENBLAS_NUM_THREADS", "OMP_WAIT_POLICY", "NUMBA_CACHE_DIR")
+
+
 def runtime_env(base=None) -> dict:
     """What the venv + `source ros2_ws/install/setup.bash` give (every package from the colcon install),
     plus the repository root for the system layer (bvi_cli) and the tests."""
@@ -213,6 +219,9 @@ def runtime_env(base=None) -> dict:
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     # Several node processes share 2 cores: BLAS threads per process oversubscribe (measured 2-3x slower).
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
+    # numba's OpenMP threads spin after each parallel region by default, taking the core from the other
+    # processes: beside a solve, a default surface's F1A took 112 ms (CPU 110 ms) spinning, 73 ms passive.
+    env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     # numba's cache=True misses edits of a jitted function inlined from another file (a stale kernel ran
     # the old code, seen): one cache folder per state of the numerical sources, so an edit recompiles.
     sources = sorted((ROOT / "src").glob("*/*/**/*.py"))

@@ -50,7 +50,9 @@ def print_env(argv) -> int:
                         'eval "$(python3 bvi.py env)"'):
         return 0
     import os
-    for key in ("PYTHONPATH", "LD_LIBRARY_PATH", "AMENT_PREFIX_PATH", "PATH", "VIRTUAL_ENV"):
+
+    from .bootstrap import EXPORTED
+    for key in EXPORTED:
         print(f"export {key}='{os.environ.get(key, '')}'")
     return 0
 

@@ -115,3 +115,13 @@ def test_bootstrap_from_a_fresh_checkout(tmp_path):
     run = subprocess.run(["bash", "-c", f'eval "$(python3 bvi.py env)" && exec {script} --ros-args -p '
                           'no_such_parameter:=1'], cwd=clone, env=ros, capture_output=True, text=True, timeout=300)
     assert run.returncode == 2 and "no_such_parameter" in run.stdout + run.stderr, (run.stdout + run.stderr)[-3000:]
+
+
+def test_env_exports_every_key_the_runtime_environment_sets():
+    """`bvi.py env` (bootstrap.EXPORTED) covers each variable runtime_env sets or changes, so a shell of one's
+    own runs the nodes as the launcher does (thread and wait policies, numba cache), BVI_IN_ENV aside.
+    Mutation: a new setdefault in runtime_env that the export list misses."""
+    base = {"PATH": "/usr/bin", "HOME": "/root"}
+    env = bootstrap.runtime_env(base)
+    changed = {k for k in env if env[k] != base.get(k)} - {"BVI_IN_ENV"}
+    assert changed == set(bootstrap.EXPORTED)
