@@ -10,25 +10,25 @@ stages:
     kind: open_loop              # rotor + acoustics + recorder, stopped after the first noise map
     model: full
     spectra: 2                   # controller-microphone spectra to record before stopping
-    timeout_s: 3600
+    timeout_s: 3600               # the complete rotor from rest: 10 min (2026-12-18)
   - name: control_torsion_only   # Sec. 4.2, Figs 5-8, Table 2
     kind: closed_loop
     model: torsion_only          # rotor node model
     identification_model: torsion_only  # model of the open-loop database (T) and of the plant
     max_steps: 0                 # 0 = the controller config's convergence.max_steps
-    timeout_s: 5400
+    timeout_s: 10800              # 37 identification cases 73 min with start-up, then up to 30 steps of 2-2.5 min (2026-12-18): 5400 s timed out after 4 steps
   - name: control_full           # Sec. 4.3, Figs 9-12, Table 3: T identified on the only-torsion model
     kind: closed_loop
     model: full
     identification_model: torsion_only
     max_steps: 0
-    timeout_s: 5400
+    timeout_s: 10800              # up to 30 steps of the complete rotor (2-4 min each), after the identification if its database is not cached
   - name: control_full_paper_law # the paper's law (Eq. 6 step, fixed T) beside control_full's trust region + RLS T
     kind: closed_loop
     model: full
     identification_model: torsion_only
     max_steps: 0
-    timeout_s: 5400
+    timeout_s: 10800
     controller_overrides:        # this stage only, on top of the study-level controller_overrides
       trust_region.step_control: paper
       adaptive.gradient_update: fixed
@@ -37,7 +37,7 @@ stages:
     model: torsion_only
     identification_model: torsion_only
     max_steps: 0
-    timeout_s: 9000               # twice the identification cases of control_torsion_only (16 inputs: 69 cases)
+    timeout_s: 18000              # twice the identification cases of control_torsion_only (16 inputs: 69 cases, about 130 min)
     controller_overrides:
       windows:
         - {label: retreating, start_deg: 260.0, end_deg: 320.0, harmonics: [4, 5], n_coordinates: 2}
@@ -51,7 +51,7 @@ stages:
     model: torsion_only
     identification_model: torsion_only
     max_steps: 0
-    timeout_s: 5400
+    timeout_s: 10800              # its own database (other microphones in z): 37 cases
     observers: src/bvi_acoustics/config/observers_aft.yaml
     controller_overrides:
       outputs.microphones: [controller_mic, aft_port_mic, aft_centre_mic, aft_starboard_mic]

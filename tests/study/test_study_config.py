@@ -24,10 +24,10 @@ def _write(tmp_path, stage, study_overrides="{}"):
 
 def test_shipped_configs_have_the_paper_law_stage_after_control_full():
     """Both study configs: control_full_paper_law right after control_full, the complete rotor with T from the
-    only-torsion model, the paper's law as its own overrides; max_steps 0 / timeout 5400 s in the full study,
+    only-torsion model, the paper's law as its own overrides; max_steps 0 / timeout 10800 s in the full study,
     3 steps in the quick one. Mutations: the stage missing or misplaced, its overrides at the study level
     (every stage), other settings than control_full's."""
-    for path, steps, timeout in ((FULL_CONFIG, 0, 5400.0), (QUICK_CONFIG, 3, 1800.0)):
+    for path, steps, timeout in ((FULL_CONFIG, 0, 10800.0), (QUICK_CONFIG, 3, 1800.0)):
         cfg = load_study(path)
         names = [s.name for s in cfg.stages]
         assert names[names.index("control_full") + 1] == "control_full_paper_law"
@@ -91,10 +91,11 @@ def test_controller_file_per_stage_with_overrides(tmp_path):
 
 # stage_hash(cfg, stage, "a: 1", "code1", "case: 1") of the shipped stages as computed by the code before
 # stages had controller_overrides (commit bd7e418): their finished bags stay reusable. The quick
-# control_torsion_only's is of its max_steps 6 (commit 29dea44: a stage setting changed, not the code).
+# control_torsion_only's is of its max_steps 6 (commit 29dea44: a stage setting changed, not the code); the full
+# study's closed-loop stages' are of their timeout_s 10800 (2026-12-18: 5400 s timed out during the loop).
 HASHES_BEFORE = {(FULL_CONFIG, "baseline_full"): "810f7703afde7113",
-                 (FULL_CONFIG, "control_torsion_only"): "0d9e2506e8e0dc2c",
-                 (FULL_CONFIG, "control_full"): "42b035350acde6b0",
+                 (FULL_CONFIG, "control_torsion_only"): "eb60b12aa1d4cfdc",
+                 (FULL_CONFIG, "control_full"): "d9665dd4bf7565b9",
                  (QUICK_CONFIG, "baseline_full"): "d3d9f99f90af6f56",
                  (QUICK_CONFIG, "control_torsion_only"): "39ba4de7e6ecfc11",
                  (QUICK_CONFIG, "control_full"): "ffbb87b49e159503"}
