@@ -1,7 +1,6 @@
 """The acoustics node on a settling command (AcousticsNode._result on SurfacePressure messages): a surface on
-the line from the surface answered before the last F1A evaluation to that one is answered from their signals
-(counted as surfaces_interpolated on /diagnostics), one off that line goes through F1A, and
-interpolate_segments false turns it off."""
+the line of the last two evaluated in full is answered from their signals (counted as surfaces_interpolated on
+/diagnostics), one off that line goes through F1A, and interpolate_segments false turns it off."""
 from types import SimpleNamespace
 
 import numpy as np
@@ -58,52 +57,3 @@ def test_settling_surfaces_are_interpolated_and_others_evaluated():
     # an unchanged surface is reused, not counted again
     (_, _, _), computed = on._result(msgs[-1])
     assert not computed and on.interpolated == 2
-
-
-
-def _commands(settling, twists_deg, interpolate=True):
-    """SurfacePressure messages of commands that each blend from the surface published last (the rotor node's
-    reduced-model transition) with the settled fractions `settling`, and the error of every answer against F1A."""
-    from bvi_acoustics.evaluate import microphone_levels
-    from bvi_acoustics.synthetic import synthetic_source
-    from bvi_ros.wire import fill, message_class
-    from tests.acoustics.test_segment import _blend, _commanded
-    T = message_class("bvi_msgs/msg/SurfacePressure")
-    now = synthetic_source(n_azimuth=72, n_chordwise=16, n_spanwise=8)
-    sources = [now]
-    for twist in twists_deg:
-        start, target = now, _commanded(now, twist)
-        sources += [_blend(start, target, w) for w in settling]
-        now = sources[-1]
-    node = _node(interpolate, sources[0])
-    evaluated, errors = [], []
-    for k, src in enumerate(sources):
-        before = node.interpolated
-        (s, _, mic), computed = node._result(fill(T(), src, revolution=k, control_step=1, n_azimuth=src.n_azimuth))
-        assert computed
-        evaluated.append(node.interpolated == before)
-        full = microphone_levels(s, node.mics, z_harmonics=None)
-        errors.append(max(np.max(np.abs(mic.bvispl_db - full.bvispl_db)), np.max(np.abs(mic.oaspl_db - full.oaspl_db))))
-    return evaluated, errors
-
-
-
-def test_commands_from_interpolated_surfaces_cost_one_evaluation_each():
-    """Commands settling as the reduced model's (settled(1) about 0.6, bvi_atr_controller.reduced.Settling), each
-    from the surface in force, itself interpolated: one F1A a command (its first surface; the state it starts from
-    is the second point of its line), until an answer has come through MAX_ANCHOR_CHAIN + 1 lines: the fifth
-    command costs two. Every answer within 0.011 dB of F1A in BVISPL and OASPL (0.010 measured, four commands)."""
-    from bvi_acoustics.node import MAX_ANCHOR_CHAIN
-    settling = (0.61, 0.93, 0.99, 1.0)
-    evaluated, errors = _commands(settling, (1.0, -0.8, 0.6, -1.0, 0.7))
-    one = [True] + [False] * (len(settling) - 1)
-    assert MAX_ANCHOR_CHAIN == 3
-    assert evaluated == [True] + one * 4 + [True, True] + [False] * (len(settling) - 2)
-    assert max(errors[:-len(settling)]) < 0.011
-    assert max(errors[-len(settling):]) < 0.006  # the fifth command's line starts from two F1A results
-
-
-def test_interpolation_off_evaluates_every_command_surface():
-    settling = (0.61, 0.93, 1.0)
-    evaluated, errors = _commands(settling, (1.0, -0.8), interpolate=False)
-    assert all(evaluated) and max(errors) == 0.0

@@ -4,9 +4,8 @@
 Every revolution is answered once: a /rotor/blade_state revolution from the surface it names
 (BladeState.surface_revolution, the solution in force), a /rotor/surface_pressure revolution from its own
 surface. An unchanged surface reuses the last microphone result (no recomputation), so a paced rotor's
-revolutions cost the publication only; a new surface on the line from the surface answered before the last F1A
-evaluation to that one (a command settling through the reduced model) is answered from their signals
-(evaluate.segment_levels), so a command costs one F1A evaluation. The noise map is computed in its own process (bvi_ros.background;
+revolutions cost the publication only; a new surface on the line of the last two evaluated in full (a command
+settling through the reduced model) is answered from their signals (evaluate.segment_levels). The noise map is computed in its own process (bvi_ros.background;
 it compiles at start-up, then maps at nice 5, below the microphones), so a map never delays the
 microphones; while one is computing, the next due map waits for it; a map due on an unchanged surface is
 the last one again; at shutdown the map in flight is finished and published (map_flush_s).
@@ -44,12 +43,11 @@ PARAMETERS = [
     ("map_flush_s", 10.0, "at shutdown, wait at most this long for the noise map in flight and publish it (below the "
      "launcher's 20 s between SIGINT and SIGTERM)", (0.0, 600.0)),
     # Choice: on. A command settling through the reduced model sends a new surface every revolution, each on the
-    # line from the surface in force to its target (fields blended linearly): interpolating their signals costs
-    # under a millisecond where F1A costs 60 ms (300 ms beside a free-wake check), and differs from it by under
-    # 0.01 dB in z (evaluate.SEGMENT_TOLERANCE); a surface off that line is evaluated in full.
-    ("interpolate_segments", True, "a new surface on the line of the surface answered before the last F1A "
-     "evaluation and that one (a settling command's) from their signals; false: every new surface through F1A",
-     None),
+    # line of its first two (fields blended linearly): interpolating their signals costs under a millisecond
+    # where F1A costs 60 ms (300 ms beside a free-wake check), and differs from it by under 0.01 dB in z
+    # (evaluate.SEGMENT_TOLERANCE); a surface off that line is evaluated in full.
+    ("interpolate_segments", True, "a new surface on the line of the last two evaluated in full (a settling "
+     "command's) from their signals; false: every new surface through F1A", None),
     ("harmonics_deadline_s", 0.0, "deadline QoS offered on /acoustics/bpf_harmonics (a longer gap between two "
      "revolutions' harmonics is a missed deadline, counted on /diagnostics); 0 = none", (0.0, 3600.0)),
     # Choice: the revolutions that come meanwhile wait in the node's queue: a recorder whose harmonics reader
@@ -64,11 +62,6 @@ PARAMETERS = [
 # is), and maps at nice 5, below the microphones, which the controller waits on
 MAPPER_NICE = 5
 # Choice: 8 distinct surfaces, above the 5 a paced rotor sends over one command's reduced-model settling
-# Choice: 3. An interpolated surface that starts a new line carries its error into that line's answers; a surface
-# whose answer came through more than MAX_ANCHOR_CHAIN interpolated lines is not a start, and its command costs a
-# second F1A. Four commands of up to 1 deg of twist, each from the last: every answer within 0.011 dB of F1A
-# (tests/ros/test_acoustics_segments.py).
-MAX_ANCHOR_CHAIN = 3
 KEEP_SURFACES = 8  # microphone results kept by surface revolution (a revolution names a recent surface)
 TAKE_AT_ONCE = 1000  # messages taken from the readers per pass, at most (all that are there, in practice)
 KEEP_WAITING_REVOLUTIONS = 200  # blade-state revolutions waiting for their surface, at most (oldest dropped)
@@ -118,9 +111,8 @@ class AcousticsNode:
             raise ParameterError(f"parameter 'observers_file'/'plane': {exc}") from None
         self.info = None
         self.plane = None
-        self._last = None  # (digest, (source, kinematics, mic), chain) to reuse an identical surface
-        self._anchors = []  # (source, mic, chain) of two surfaces on the current line: the one answered
-        # before the last F1A evaluation, and that one (interpolate_segments)
+        self._last = None  # (digest, (source, kinematics, mic)) to reuse an identical surface
+        self._anchors = []  # (source, mic) of the last two surfaces evaluated in full (interpolate_segments)
         self.interpolated = 0  # new surfaces answered by interpolation on a segment
         self._by_surface = {}  # surface revolution -> (source, kinematics, mic), the last KEEP_SURFACES
         self._answered = set()  # revolutions already published (bounded: the newest ones)
@@ -214,34 +206,30 @@ class AcousticsNode:
         if self._last is not None and self._last[0] == digest:
             return self._last[1], False
         source = self._source(msg)
-        on_segment = self._on_segment(source)
-        if on_segment is not None:
-            mic, chain = on_segment
-            self._last = (digest, (source, None, mic), chain)
+        mic = self._on_segment(source)
+        if mic is not None:
+            self._last = (digest, (source, None, mic))
             return self._last[1], True
         kinematics = self._kinematics(source)
         # z is the controller's: it reads the spectrum and picks its own harmonics (outputs.bpf_harmonics)
         mic = microphone_levels(source, self.mics, z_harmonics=None, **self._options(kinematics))
-        # Choice: the new line starts at the surface answered last, interpolated or not: a settling rotor blends
-        # from the fields it published last (reduced.blend from the solution in force), so a command costs one
-        # F1A (a start interpolated through more than MAX_ANCHOR_CHAIN lines gives way to the next F1A result).
-        last = [] if self._last is None or self._last[2] > MAX_ANCHOR_CHAIN else \
-            [(self._last[1][0], self._last[1][2], self._last[2])]
-        self._anchors = last + [(source, mic, 0)]
-        self._last = (digest, (source, kinematics, mic), 0)
+        # Choice: F1A results only. A line that starts at the interpolated surface in force (one F1A a command)
+        # carries its error (to 0.01 dB) into the next commands: the quick demo's loop then ended at -1.22 dB
+        # instead of -2.24 dB (2026-12-18): its accept / undo decisions near convergence are that fine.
+        self._anchors = (self._anchors + [(source, mic)])[-2:]
+        self._last = (digest, (source, kinematics, mic))
         return self._last[1], True
 
     def _on_segment(self, source):
-        """(microphone result, chain) of a source on the line of the two anchors, or None; chain: through how
-        many interpolated lines its answer came (MAX_ANCHOR_CHAIN)."""
+        """The microphone result of a source on the line of the last two evaluated in full, or None."""
         if not self.p["interpolate_segments"] or len(self._anchors) < 2:
             return None
-        (a, mic_a, chain_a), (b, mic_b, chain_b) = self._anchors
+        (a, mic_a), (b, mic_b) = self._anchors
         c = segment_coordinate(a, b, source)
         if c is None:
             return None
         self.interpolated += 1
-        return segment_levels(mic_a, mic_b, c, source.n_blades), max(chain_a, chain_b) + 1
+        return segment_levels(mic_a, mic_b, c, source.n_blades)
 
     def process(self, msg, source_ns=None):
         """A surface revolution: its microphone result, kept for the revolutions that name it; published
