@@ -220,7 +220,8 @@ def runtime_env(base=None) -> dict:
     # Several node processes share 2 cores: BLAS threads per process oversubscribe (measured 2-3x slower).
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     # numba's OpenMP threads spin after each parallel region by default, taking the core from the other
-    # processes: beside a solve, a default surface's F1A took 112 ms (CPU 110 ms) spinning, 73 ms passive.
+    # processes: beside the identification a default surface's F1A took 109-127 ms spinning, 68-75 ms passive
+    # (bench/omp_wait_policy.py; a coarse solve was not slowed).
     env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     # numba's cache=True misses edits of a jitted function inlined from another file (a stale kernel ran
     # the old code, seen): one cache folder per state of the numerical sources, so an edit recompiles.

@@ -66,6 +66,7 @@ def map_peaks(m: dict, field: str = "bvispl_db") -> dict:
             out[region] = [float(level.flat[k]), float(xx.flat[k]), float(yy.flat[k])]
     return out
 
+
 def analyse_bag(bag) -> dict:
     """Everything the report needs from one bag; raises BagError / ValueError naming what is missing."""
     run = load_run(bag)

@@ -264,6 +264,7 @@ def _airload_lines(case_path) -> list:
         lines.append(f"| `{key}` | {values[section][name]} | {'' if paper is None else paper} |")
     return lines + [""]
 
+
 def _findings(analyses, numbers, closed: dict = None) -> list:
     """Plain statements derived from the numbers: what matches, what does not, and the evidence for why.
     closed: closed-loop stage name -> its Fig (default: the FIGS stages among the analyses)."""

@@ -16,7 +16,7 @@ def _node(wait, wait_s, matched):
     n = AcousticsNode.__new__(AcousticsNode)  # no ROS node: only what _readers_ready uses
     n.p = {"wait_for_subscribers": wait, "wait_for_subscribers_s": wait_s}
     n.pub_harm = SimpleNamespace(get_subscription_count=lambda: matched[0])
-    n._readers_since = None
+    n._readers_ok, n._readers_since = False, None
     return n
 
 

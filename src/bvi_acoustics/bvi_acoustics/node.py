@@ -148,6 +148,7 @@ class AcousticsNode:
         self.pending = []  # (surface message, DDS source timestamp ns)
         self._received = 0  # messages the callbacks took
         self.pending_states = []  # (revolution, control_step, surface_revolution, stamp, DDS source timestamp ns)
+        self._readers_ok = False  # once True, the node answers without waiting again
         self._readers_since = None  # monotonic time the first revolution came while the readers were awaited
         # /diagnostics: compute per new surface, and wall latency from the rotor's publication of a revolution
         # (its blade state or surface) to the publication of its harmonics; ticks are answered revolutions
@@ -215,7 +216,7 @@ class AcousticsNode:
         mic = microphone_levels(source, self.mics, z_harmonics=None, **self._options(kinematics))
         # Choice: F1A results only. A line that starts at the interpolated surface in force (one F1A a command)
         # carries its error (to 0.01 dB) into the next commands: the quick demo's loop then ended at -1.22 dB
-        # instead of -2.24 dB (2026-12-18): its accept / undo decisions near convergence are that fine.
+        # instead of -2.24 dB: its accept / undo decisions near convergence are that fine.
         self._anchors = (self._anchors + [(source, mic)])[-2:]
         self._last = (digest, (source, kinematics, mic))
         return self._last[1], True
@@ -367,16 +368,13 @@ class AcousticsNode:
     def _readers_ready(self) -> bool:
         """True once wait_for_subscribers readers are matched to the harmonics writer, or wait_for_subscribers_s
         after the first revolution came (then for good)."""
-        if self._readers_since is False:
-            return True
-        now = time.monotonic()
-        if self._readers_since is None:
-            self._readers_since = now
-        if (self.pub_harm.get_subscription_count() >= self.p["wait_for_subscribers"]
-                or now - self._readers_since > self.p["wait_for_subscribers_s"]):
-            self._readers_since = False
-            return True
-        return False
+        if not self._readers_ok:
+            now = time.monotonic()
+            if self._readers_since is None:
+                self._readers_since = now
+            self._readers_ok = (self.pub_harm.get_subscription_count() >= self.p["wait_for_subscribers"]
+                                or now - self._readers_since > self.p["wait_for_subscribers_s"])
+        return self._readers_ok
 
     def run(self, stop):
         import rclpy
