@@ -10,13 +10,13 @@ stages:
     kind: open_loop              # rotor + acoustics + recorder, stopped after the first noise map
     model: full
     spectra: 2                   # controller-microphone spectra to record before stopping
-    timeout_s: 3600               # the complete rotor from rest: 10 min (2026-12-18)
+    timeout_s: 3600               # the complete rotor from rest with the acoustics: 10 min
   - name: control_torsion_only   # Sec. 4.2, Figs 5-8, Table 2
     kind: closed_loop
     model: torsion_only          # rotor node model
     identification_model: torsion_only  # model of the open-loop database (T) and of the plant
     max_steps: 0                 # 0 = the controller config's convergence.max_steps
-    timeout_s: 10800              # 37 identification cases 73 min with start-up, then up to 30 steps of 2-2.5 min (2026-12-18): 5400 s timed out after 4 steps
+    timeout_s: 10800              # 37 identification cases take 73 min with start-up, then up to 30 steps of 2-2.5 min each (5400 s ended after 4 steps)
   - name: control_full           # Sec. 4.3, Figs 9-12, Table 3: T identified on the only-torsion model
     kind: closed_loop
     model: full
