@@ -155,3 +155,47 @@ def test_blade_core_applies_from_its_age_on(hover_prescribed):
     wide = strip_inflow(blade_core_chords=0.5)
     assert np.allclose(split, physical, rtol=0.01, atol=0.01 * np.abs(physical).max())
     assert abs(wide[-1]) < 0.8 * abs(physical[-1])
+
+
+def test_wake_tolerance_region_counts_only_the_markers_over_the_disc():
+    """relax's third RMS is over the first revolution's markers within the given horizontal radius: with the
+    velocities zero and no free stream F(X) puts every marker back on the trailing edge, so markers displaced
+    outside that radius change the whole first revolution's RMS and leave the region's at 0; displaced inside it,
+    the region's RMS is theirs over the region's markers (exact values)."""
+    from types import SimpleNamespace
+    from bvi_rotor_sim.bem.wake import PeriodicWake
+    st = BemSettings.coarse(n_spirals=2)
+    rotor = BemRotor(4, 2.0, 0.121, 0.44, 109.12, (0.0, 0.0, 0.0), 1.2055, 341.7)
+    g = BladeGeometry(_kin(rotor, st.n_azimuth), rotor, st)
+    w = PeriodicWake(g, rotor, st)
+    te = np.zeros_like(g.te_m)
+    te[..., 0] = 1.0  # every trailing-edge node 1 m from the shaft
+    flat = SimpleNamespace(te_m=te)
+    young = st.n_azimuth + 1
+    zero = np.zeros_like(w.markers)
+    for x_moved, outside in ((3.0, True), (1.5, False)):
+        w.markers = np.broadcast_to(te[:, None], w.markers.shape).copy()
+        w.markers[:, 10:20, :, 0] = x_moved  # 10 of the first revolution's ages moved along x
+        d_young, d_old, d_region = w.relax(flat, zero, 1.0, region_radius_m=2.0)
+        share = 10 / young
+        assert d_young == pytest.approx(abs(x_moved - 1.0) * np.sqrt(share), rel=1e-12)
+        assert d_old == 0.0
+        if outside:
+            assert d_region == 0.0
+        else:
+            assert d_region == pytest.approx(d_young, rel=1e-12)  # every marker of the first revolution inside
+        assert np.allclose(w.markers, np.broadcast_to(te[:, None], w.markers.shape))  # omega 1: F(X) taken
+    w.markers = np.broadcast_to(te[:, None], w.markers.shape).copy()
+    w.markers[:, 10:20, :, 0] = 3.0
+    d_young, _, d_region = w.relax(flat, zero, 0.5)  # region None: the whole first revolution
+    assert d_region == d_young > 0
+
+
+def test_wake_tolerance_region_setting():
+    """'disc': the tip circle and one chord beyond it; 'first_revolution': everywhere (None); others named."""
+    st = BemSettings.coarse()
+    fw = FreeWakeInflow(HOVER, st)
+    assert fw._core_region_m() == pytest.approx(HOVER.radius_m + HOVER.chord_m)
+    assert FreeWakeInflow(HOVER, st.with_(wake_tolerance_core_region="first_revolution"))._core_region_m() is None
+    with pytest.raises(ValueError, match="wake_tolerance_core_region"):
+        st.with_(wake_tolerance_core_region="everywhere").validate(4)

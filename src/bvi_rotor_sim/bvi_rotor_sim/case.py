@@ -157,6 +157,11 @@ class BemSection:
     # this fraction of vortex_core_radius_m. Choice: 0.2, the miss distances then settle to a fifth of the
     # core that shapes the BVI pulse (5e-3 R alone is 0.83 of a 0.1 c core here); 0: off.
     wake_tolerance_core_fraction: float = _key("float", 0.0, 10.0, 0.2)
+    # ... measured over the first revolution's markers over the disc (within one chord outside the tip circle,
+    # where blades meet them: 'disc') or over all of them ('first_revolution'). Choice: 'disc': downstream of the
+    # disc the strongest tip vortices drift ~2e-3 R per iteration without settling and no blade meets them
+    # (bem/settings.py, docs/AIRLOADS.md).
+    wake_tolerance_core_region: str = _key("str", default="disc", choices=("disc", "first_revolution"))
 
 
 @dataclass(frozen=True, kw_only=True)

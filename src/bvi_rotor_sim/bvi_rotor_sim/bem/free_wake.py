@@ -133,16 +133,18 @@ class FreeWakeInflow(InflowModel):
                 self._bem_sweep()
             t2 = time.perf_counter()
             dmu = _rel_rms(self.wake.mu - mu_old, self.wake.mu)
-            dx = dx_old = 0.0
+            dx = dx_old = dx_core = 0.0
             if st.free_wake:
-                dx, dx_old = np.array(self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation)) / rotor.radius_m
+                dx, dx_old, dx_core = np.array(self.wake.relax(geom, self._wake_velocities(), st.wake_relaxation,
+                                                               self._core_region_m())) / rotor.radius_m
             self.history.append(dict(iteration=it, d_mu=float(dmu), d_wake=float(dx), d_wake_old=float(dx_old),
+                                     d_wake_core=float(dx_core),
                                      wall_s=time.perf_counter() - t0, bem_s=t2 - t1,
                                      wake_s=time.perf_counter() - t2))
             if self.progress:
                 self.progress(self.history[-1])
             core_ok = st.wake_tolerance_core_fraction <= 0 or (
-                dx * rotor.radius_m <= st.wake_tolerance_core_fraction * self.core_m)
+                dx_core * rotor.radius_m <= st.wake_tolerance_core_fraction * self.core_m)
             if max(dmu, dx) < st.tolerance and core_ok and (it > 0 or not fresh):
                 self.converged = True
                 break
@@ -152,6 +154,13 @@ class FreeWakeInflow(InflowModel):
         if old is None or old.shape != new.shape:
             return 1.0
         return _rel_rms(new - old, new)
+
+    def _core_region_m(self):
+        """Horizontal distance from the shaft within which the wake tolerance against the core is measured
+        (BemSettings.wake_tolerance_core_region): the disc and one chord beyond its edge; None: everywhere."""
+        if self.settings.wake_tolerance_core_region == "first_revolution":
+            return None
+        return self.rotor.radius_m + self.rotor.chord_m
 
     def induced_velocity_m_s(self) -> np.ndarray:
         if self._inflow is None:

@@ -64,6 +64,12 @@ class BemSettings:
     # radius at blade points (core_radius_chords, its value at age 0), so that the miss distances are
     # converged to a fraction of the core that shapes the BVI pulse; 0: the tolerance alone.
     wake_tolerance_core_fraction: float = 0.0
+    # ... measured over the markers of the first revolution that lie over the disc ("disc": horizontal distance
+    # from the shaft at most R + one chord, where a blade can meet them) or over all of it ("first_revolution").
+    # Choice: "disc". On the converged default wake the RMS change over the disc falls ~0.8 per iteration while
+    # that over the whole first revolution stays at ~2e-3 R: >90 % of it lies on the few strongest tip vortices
+    # (shed at psi 6-20 deg) drifting 1-2 R downstream of the disc, which no blade meets (docs/AIRLOADS.md).
+    wake_tolerance_core_region: str = "disc"
     # Free-wake velocities evaluated on every n-th wake age and interpolated linearly in age:
     # wake_velocity_stride over the first revolution of age (where the blades meet the tip vortices),
     # wake_velocity_stride_old beyond (choice: the older spirals lie >= 1 revolution behind and below
@@ -135,6 +141,8 @@ class BemSettings:
                   ("circulation_relaxation", 0.0 < self.circulation_relaxation <= 1.0, "in (0, 1]"),
                   ("tolerance", self.tolerance > 0.0, "> 0"),
                   ("wake_tolerance_core_fraction", 0.0 <= self.wake_tolerance_core_fraction <= 10.0, "in [0, 10]"),
+                  ("wake_tolerance_core_region", self.wake_tolerance_core_region in ("disc", "first_revolution"),
+                   "'disc' or 'first_revolution'"),
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
                   ("wake_velocity_stride_old", self.wake_velocity_stride_old >= 1, ">= 1"),
                   ("refactor_tolerance_chords", 0.0 <= self.refactor_tolerance_chords <= 0.1, "in [0, 0.1]"),

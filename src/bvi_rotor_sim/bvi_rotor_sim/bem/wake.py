@@ -88,9 +88,10 @@ class PeriodicWake:
         m = self.markers[i, :2]
         return np.stack([m[0, :-1], m[1, :-1], m[1, 1:], m[0, 1:]], axis=1)
 
-    def relax(self, geometry, u_m_s, omega):
+    def relax(self, geometry, u_m_s, omega, region_radius_m=None):
         """One relaxation sweep X <- X + omega (F(X) - X); returns the RMS of F(X) - X over the
-        first revolution of wake age and over the older spirals (0 with one spiral).
+        first revolution of wake age, over the older spirals (0 with one spiral) and over the markers of the
+        first revolution within region_radius_m of the shaft (horizontal distance; None: all of them).
 
         Along each characteristic (fixed shed time), trapezoidal rule with the frozen velocities:
         F(X)(i, j+1) = F(X)(i-1, j) + dt (V_inf + (u(i-1, j) + u(i, j+1)) / 2).
@@ -101,10 +102,15 @@ class PeriodicWake:
             new[:, j + 1] = (np.roll(new[:, j], 1, axis=0) + self.dt_s * (
                 self.v_inf + 0.5 * (np.roll(u_m_s[:, j], 1, axis=0) + u_m_s[:, j + 1])))
         delta = new - self.markers
-        self.markers = self.markers + omega * delta
         d2 = (delta ** 2).sum(-1)
         young = min(self.n, self.n_rings) + 1
-        return float(np.sqrt(d2[:, :young].mean())), float(np.sqrt(d2[:, young:].mean())) if young < d2.shape[1] else 0.0
+        d_young = float(np.sqrt(d2[:, :young].mean()))
+        d_region = d_young
+        if region_radius_m is not None:
+            inside = np.hypot(self.markers[:, :young, :, 0], self.markers[:, :young, :, 1]) <= region_radius_m
+            d_region = float(np.sqrt(d2[:, :young][inside].mean())) if inside.any() else 0.0
+        self.markers = self.markers + omega * delta
+        return d_young, float(np.sqrt(d2[:, young:].mean())) if young < d2.shape[1] else 0.0, d_region
 
     def tip_path_m(self, step=0):
         """Tip-vortex path of blade 1 (the tip node markers over age) at the given step."""
