@@ -268,7 +268,8 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
     if "acoustics" in nodes:
         # of /acoustics/bpf_harmonics in this launch: the monitor, the recorder, the controller
         acoustic = {"harmonics_deadline_s": deadline_s,
-                    "wait_for_subscribers": 1 + (bag is not None) + ("controller" in nodes)}
+                    "wait_for_subscribers": 1 + (bag is not None) + ("controller" in nodes),
+                    "wait_for_reader_nodes": "bvi_recorder" if bag is not None else ""}
         if plan["quick"]:
             acoustic.update(map_n_x=9, map_n_y=7)
         if args.noise_map_every:

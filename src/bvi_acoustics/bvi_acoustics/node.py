@@ -30,6 +30,8 @@ from bvi_ros.runtime import declare, interruptible, node_main
 from bvi_ros.background import BackgroundProcess
 from bvi_ros.diagnostics import DiagnosticsPublisher, TimingStats, source_age_s
 
+HARMONICS_TOPIC = "/acoustics/bpf_harmonics"
+
 PARAMETERS = [
     ("observers_file", "", "observer YAML (microphones, planes); empty = the package's config/observers.yaml", None),
     ("plane", "", "noise-map plane name in the observer file; empty = its default_plane", None),
@@ -54,6 +56,10 @@ PARAMETERS = [
     # was matched after the first answers (DDS matches each writer-reader pair on its own) lost them for good
     ("wait_for_subscribers", 0, "before answering the first revolution, wait for this many matched "
      "/acoustics/bpf_harmonics subscribers (e.g. the recorder and the launcher's monitor)", (0, 1000)),
+    # Choice: by name as well as by count: other processes read the harmonics too (a second launch's controller and
+    # monitor, the study's watcher), and any of them can make up the count before the recorder is matched
+    ("wait_for_reader_nodes", "", "... and until these nodes (comma-separated names, e.g. bvi_recorder) subscribe "
+     "to /acoustics/bpf_harmonics", None),
     ("wait_for_subscribers_s", 30.0, "at most this long (s) from the first revolution received", (0.0, 3600.0)),
 ]
 
@@ -131,9 +137,9 @@ class AcousticsNode:
         self.pub_signals = self.node.create_publisher(T("MicrophoneSignals"), "/acoustics/mic_signals", signals_qos)
         from rclpy.event_handler import PublisherEventCallbacks
         self.offered_deadline_misses = 0
-        harm_qos = topic_qos("/acoustics/bpf_harmonics", deadline_s=self.p["harmonics_deadline_s"])
+        harm_qos = topic_qos(HARMONICS_TOPIC, deadline_s=self.p["harmonics_deadline_s"])
         harm_qos.depth = KEEP_WAITING_REVOLUTIONS
-        self.pub_harm = self.node.create_publisher(T("BpfHarmonics"), "/acoustics/bpf_harmonics", harm_qos,
+        self.pub_harm = self.node.create_publisher(T("BpfHarmonics"), HARMONICS_TOPIC, harm_qos,
                                                    event_callbacks=PublisherEventCallbacks(deadline=self._on_deadline))
         self.pub_map = self.node.create_publisher(T("NoiseMap"), "/acoustics/noise_map",
                                                   topic_qos("/acoustics/noise_map"))
@@ -366,13 +372,16 @@ class AcousticsNode:
         self.pending_states = waiting
 
     def _readers_ready(self) -> bool:
-        """True once wait_for_subscribers readers are matched to the harmonics writer, or wait_for_subscribers_s
-        after the first revolution came (then for good)."""
+        """True once wait_for_subscribers readers are matched to the harmonics writer and the wait_for_reader_nodes
+        are among its subscribers, or wait_for_subscribers_s after the first revolution came (then for good)."""
         if not self._readers_ok:
             now = time.monotonic()
             if self._readers_since is None:
                 self._readers_since = now
-            self._readers_ok = (self.pub_harm.get_subscription_count() >= self.p["wait_for_subscribers"]
+            names = {n.strip() for n in self.p["wait_for_reader_nodes"].split(",") if n.strip()}
+            if names:
+                names -= {i.node_name for i in self.node.get_subscriptions_info_by_topic(HARMONICS_TOPIC)}
+            self._readers_ok = ((self.pub_harm.get_subscription_count() >= self.p["wait_for_subscribers"] and not names)
                                 or now - self._readers_since > self.p["wait_for_subscribers_s"])
         return self._readers_ok
 
