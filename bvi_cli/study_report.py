@@ -192,8 +192,8 @@ def _stage_sections(name, fig: Fig, a, stamp, out, figs, lines, rows, checks):
         lines.append(f"| {h} ({unit}) | {u['hub_nbrev'][h]:.3f} | {c['hub_nbrev'][h]:.3f} | "
                      f"{c['hub_nbrev'][h] - u['hub_nbrev'][h]:+.4f} |")
     lines.append("")
-    mic_ok = "mic_bvispl_db" in c and c["mic_bvispl_db"] < u["mic_bvispl_db"]
-    behind_ok = "bvispl_db" in s and s["bvispl_db"]["behind_mean_db"] < 0
+    mic_ok = "mic_bvispl_db" in c and c["mic_bvispl_db"] < u["mic_bvispl_db"] - REDUCED_BY_DB
+    behind_ok = "bvispl_db" in s and s["bvispl_db"]["behind_mean_db"] < -REDUCED_BY_DB
     twist_ok = a["tip_torsion_difference_p2p_deg"] < 1.0
     checks.append((title, mic_ok, behind_ok, twist_ok))
 
@@ -244,9 +244,14 @@ def _identification_lines(title, q) -> list:
 
 # The BVI airload model's switchable keys, as the stages' case file has them (each key's choice and reference:
 # bvi_rotor_sim/case.py and docs/AIRLOADS.md), with the paper's model (case.PAPER_AIRLOADS) where it differs.
+# "Reduced" in the done-when check: by more than this (dB). Choice: 0.1 dB, the spread of the controller
+# microphone's BVISPL between converged solutions of one case at the default wake tolerance (0.05-0.15 dB,
+# docs/AIRLOADS.md); a loop that undid every step ends within it of the baseline.
+REDUCED_BY_DB = 0.1
+
 AIRLOAD_KEYS = ("aero.gust_model", "bem.gust_chordwise_points", "bem.gust_min_age_deg", "bem.inflow_substeps",
                 "bem.bc_substeps", "bem.core_model", "bem.core_growth", "bem.vortex_core_radius_m",
-                "bem.rollup_age_deg", "bem.wake_tolerance_core_fraction", "hhc.harmonic", "hhc.amplitude_deg",
+                "bem.rollup_age_deg", "bem.wake_tolerance_core_fraction", "bem.wake_tolerance_core_region", "hhc.harmonic", "hhc.amplitude_deg",
                 "hhc.phase_deg")
 
 
@@ -460,8 +465,8 @@ def _assemble(cfg, stamps, quick, figs, lines, rows, checks, problems, total, ru
         head += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
     if checks:
         head += ["## Done-when check", "",
-                 "| case | BVISPL reduced at the controller mic | BVISPL reduced behind the rotor (mean, x > R) | "
-                 "tip twist p2p < 1 deg |", "|---|---|---|---|"]
+                 f"| case | BVISPL reduced at the controller mic (by > {REDUCED_BY_DB:g} dB) | BVISPL reduced behind the "
+                 f"rotor (mean, x > R, by > {REDUCED_BY_DB:g} dB) | tip twist p2p < 1 deg |", "|---|---|---|---|"]
         for t, m, b, w in checks:
             head.append(f"| {t} | {'yes' if m else '**no**'} | {'yes' if b else '**no**'} | "
                         f"{'yes' if w else '**no**'} |")

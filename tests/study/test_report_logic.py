@@ -439,14 +439,17 @@ def test_a_closed_loop_stage_outside_figs_is_reported_under_its_name(tmp_path, m
 
 @pytest.mark.parametrize("kw, expect", [
     ({}, ["yes", "yes", "yes"]),
-    ({"d_mic": 0.0}, ["**no**", "yes", "yes"]), ({"d_mic": -0.01}, ["yes", "yes", "yes"]),
-    ({"behind": 0.0}, ["yes", "**no**", "yes"]), ({"behind": -0.01}, ["yes", "yes", "yes"]),
+    ({"d_mic": 0.0}, ["**no**", "yes", "yes"]), ({"d_mic": -0.1}, ["**no**", "yes", "yes"]),
+    ({"d_mic": -0.11}, ["yes", "yes", "yes"]),
+    ({"behind": 0.0}, ["yes", "**no**", "yes"]), ({"behind": -0.1}, ["yes", "**no**", "yes"]),
+    ({"behind": -0.11}, ["yes", "yes", "yes"]),
     ({"twist": 1.0}, ["yes", "yes", "**no**"]), ({"twist": 0.999}, ["yes", "yes", "yes"]),
     ({"d_mic": 0.5, "behind": 0.5, "twist": 2.0}, ["**no**", "**no**", "**no**"]),
 ])
 def test_done_when_each_condition_both_sides(tmp_path, monkeypatch, no_figures, kw, expect):
-    """Done-when: mic BVISPL strictly lower, mean change behind the rotor strictly negative, tip twist p2p
-    strictly below 1 deg; each fails on its own. Mutations: `<` -> `<=` (no change counted as reduced),
+    """Done-when: mic BVISPL lower by more than REDUCED_BY_DB (0.1 dB), mean change behind the rotor below
+    -0.1 dB, tip twist p2p strictly below 1 deg; each fails on its own. Mutations: the margin dropped (a loop
+    that undid every step counted as reducing), `<` -> `<=`,
     controlled / uncontrolled swapped, 1 deg -> 2 deg, columns in the wrong order, 'no' never written."""
     text = _report(tmp_path, monkeypatch, {"control_torsion_only": _closed(**kw)})
     assert _checks(text) == {"only-torsion rotor (Sec. 4.2)": expect}
