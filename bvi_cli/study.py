@@ -225,9 +225,12 @@ def main(argv) -> int:
     a = _parser().parse_args(argv)
     import signal
 
-    def _terminate(signum, frame):  # SIGTERM: unwind so that every launch is stopped (finally blocks)
+    def _terminate(signum, frame):  # SIGTERM, SIGINT: unwind so that every launch is stopped (finally blocks)
         raise SystemExit(f"study: signal {signum}, stopping the running stage")
     signal.signal(signal.SIGTERM, _terminate)
+    # Choice: Ctrl-C as SIGTERM: the running stage is stamped interrupted and the report written from the others
+    # (it was a KeyboardInterrupt traceback from wherever the watcher was spinning)
+    signal.signal(signal.SIGINT, _terminate)
     try:
         cfg = load_study(a.config or (QUICK_CONFIG if a.quick else FULL_CONFIG))
         for name in a.stage:

@@ -768,6 +768,18 @@ def test_stop_in_the_middle_keeps_earlier_outputs(tmp_path, fake_study):
     assert run(config=changed) == 0 and state["ran"][-1] == ["control_torsion_only", "control_full"]
 
 
+def test_ctrl_c_stops_the_study_as_sigterm_does(fake_study, monkeypatch):
+    """SIGINT gets main's SIGTERM handler (unwind: the stage stamped interrupted, the report written), not
+    Python's KeyboardInterrupt. Mutations: SIGINT left to Python, another handler for it."""
+    run, _ = fake_study
+    handlers = {}
+    monkeypatch.setattr(signal, "signal", lambda sig, handler: handlers.__setitem__(sig, handler))
+    assert run() == 0
+    assert handlers[signal.SIGINT] is handlers[signal.SIGTERM]
+    with pytest.raises(SystemExit, match="signal 2"):
+        handlers[signal.SIGINT](signal.SIGINT, None)
+
+
 def test_report_states_the_airload_model_of_the_case(tmp_path, monkeypatch, no_figures):
     """The report's airload table holds the stages' case values and the paper's model beside them: the quick
     study's coarse case keeps the unrolled sheet (-1.0), the default case rolls up from 30 deg. Mutations: the
