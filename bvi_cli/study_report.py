@@ -242,17 +242,17 @@ def _identification_lines(title, q) -> list:
     return lines + [""]
 
 
-# The BVI airload model's switchable keys, as the stages' case file has them (each key's choice and reference:
-# bvi_rotor_sim/case.py and docs/AIRLOADS.md), with the paper's model (case.PAPER_AIRLOADS) where it differs.
 # "Reduced" in the done-when check: by more than this (dB). Choice: 0.1 dB, the spread of the controller
 # microphone's BVISPL between converged solutions of one case at the default wake tolerance (0.05-0.15 dB,
 # docs/AIRLOADS.md); a loop that undid every step ends within it of the baseline.
 REDUCED_BY_DB = 0.1
 
+# The BVI airload model's switchable keys, as the stages' case file has them (each key's choice and reference:
+# bvi_rotor_sim/case.py and docs/AIRLOADS.md), with the paper's model (case.PAPER_AIRLOADS) where it differs.
 AIRLOAD_KEYS = ("aero.gust_model", "bem.gust_chordwise_points", "bem.gust_min_age_deg", "bem.inflow_substeps",
                 "bem.bc_substeps", "bem.core_model", "bem.core_growth", "bem.vortex_core_radius_m",
-                "bem.rollup_age_deg", "bem.wake_tolerance_core_fraction", "bem.wake_tolerance_core_region", "hhc.harmonic", "hhc.amplitude_deg",
-                "hhc.phase_deg")
+                "bem.rollup_age_deg", "bem.wake_tolerance_core_fraction", "bem.wake_tolerance_core_region",
+                "hhc.harmonic", "hhc.amplitude_deg", "hhc.phase_deg")
 
 
 def _airload_lines(case_path) -> list:
