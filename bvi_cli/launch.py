@@ -257,10 +257,13 @@ def _start_children(args, plan: dict, env: dict, on_line, children: dict) -> Non
     if "rotor" in nodes:
         readers = 1 + (bag is not None) + ("acoustics" in nodes)  # of /rotor/blade_state: monitor, recorder, acoustics
         surface_readers = (bag is not None) + ("acoustics" in nodes)
+        named = ",".join(n for n, here in (("bvi_recorder", bag is not None), ("bvi_acoustics", "acoustics" in nodes))
+                         if here)  # the readers of both topics that must not miss revolution 0
         children["rotor"] = Child("rotor", node_command("bvi_rotor_sim.node", [PARAMS["rotor"]],
                                                         {**common, **key, "model": args.model, "inflow": args.inflow,
                                                          "pace": float(args.pace), "wait_for_subscribers": readers,
-                                                         "wait_for_surface_subscribers": surface_readers}),
+                                                         "wait_for_surface_subscribers": surface_readers,
+                                                         "wait_for_reader_nodes": named}),
                                   env, on_line)
     # Choice: with a paced rotor, a gap of two revolution periods in the harmonics is a missed deadline (the
     # acoustics offers it, the controller requests it); as fast as possible (pace 0) there is no deadline

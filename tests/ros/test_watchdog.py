@@ -20,9 +20,9 @@ FAKE = str(ROOT / "tests/ros/fake_controller.py")
 class Observer(InProcessNode):
     """Subscribes to /rotor/blade_state only (a command writer here would keep the liveliness alive)."""
 
-    def __init__(self):
+    def __init__(self, name="test_watchdog_observer"):
         from bvi_ros.wire import message_class, topic_qos
-        super().__init__("test_watchdog_observer")
+        super().__init__(name)
         self.states = []
         self.node.create_subscription(message_class("bvi_msgs/msg/BladeState"), "/rotor/blade_state",
                                       self.states.append, topic_qos("/rotor/blade_state"))

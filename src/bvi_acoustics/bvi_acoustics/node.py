@@ -29,6 +29,7 @@ from bvi_ros.wire import fill, message_class, stamp, topic_qos
 from bvi_ros.runtime import declare, interruptible, node_main
 from bvi_ros.background import BackgroundProcess
 from bvi_ros.diagnostics import DiagnosticsPublisher, TimingStats, source_age_s
+from bvi_ros.readers import reader_names, readers_missing
 
 HARMONICS_TOPIC = "/acoustics/bpf_harmonics"
 
@@ -378,11 +379,9 @@ class AcousticsNode:
             now = time.monotonic()
             if self._readers_since is None:
                 self._readers_since = now
-            names = {n.strip() for n in self.p["wait_for_reader_nodes"].split(",") if n.strip()}
-            if names:
-                names -= {i.node_name for i in self.node.get_subscriptions_info_by_topic(HARMONICS_TOPIC)}
-            self._readers_ok = ((self.pub_harm.get_subscription_count() >= self.p["wait_for_subscribers"] and not names)
-                                or now - self._readers_since > self.p["wait_for_subscribers_s"])
+            missing = readers_missing(self.node, self.pub_harm, HARMONICS_TOPIC, self.p["wait_for_subscribers"],
+                                      reader_names(self.p["wait_for_reader_nodes"]))
+            self._readers_ok = not missing or now - self._readers_since > self.p["wait_for_subscribers_s"]
         return self._readers_ok
 
     def run(self, stop):

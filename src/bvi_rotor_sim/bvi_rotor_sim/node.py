@@ -44,6 +44,7 @@ from bvi_ros.background import BackgroundProcess
 from bvi_ros.pacing import Pacer
 from bvi_ros.command_auth import CommandAuthError, CommandVerifier, RejectLog, load_key_file
 from bvi_ros.diagnostics import DiagnosticsPublisher, TimingStats
+from bvi_ros.readers import reader_names, readers_missing
 
 PARAMETERS = [
     ("case_file", "", "rotor case YAML; empty = src/bvi_rotor_sim/config/hart2_default.yaml", None),
@@ -62,6 +63,10 @@ PARAMETERS = [
     # acoustics without one until the next repeat (surface_every revolutions)
     ("wait_for_surface_subscribers", 0, "before revolution 0, also wait for this many matched "
      "/rotor/surface_pressure subscribers (e.g. the acoustics and the recorder)", (0, 1000)),
+    # Choice: by name as well as by count: the monitor of a second launch (the study's split closed-loop stages)
+    # reads the blade state too and can make up the count before the recorder or the acoustics is matched
+    ("wait_for_reader_nodes", "", "... and until these nodes (comma-separated names, e.g. bvi_recorder, "
+     "bvi_acoustics) subscribe to /rotor/blade_state and /rotor/surface_pressure", None),
     ("wait_for_subscribers_s", 30.0, "at most this long (s)", (0.0, 3600.0)),
     # Choice: 200 (11.5 s at real time): the acoustics answers every revolution from the surface in force
     # (BladeState.surface_revolution), so repeats only serve late subscribers; at 10 a paced default rotor
@@ -521,15 +526,30 @@ class RotorSimNode:
                 if not self._solve_at_start(np.zeros((2, self.case.discretisation.n_azimuth)), stop, spin):
                     return
             self.uncontrolled = self.solution  # what the envelope measures the twist change from
-            end = time.monotonic() + self.p["wait_for_subscribers_s"]
-            while (self.pub_state.get_subscription_count() < self.p["wait_for_subscribers"]
-                   or self.pub_surface.get_subscription_count() < self.p["wait_for_surface_subscribers"]) \
-                    and not stop.is_set() and time.monotonic() < end:
-                spin(0.05)
+            self._wait_for_readers(stop, spin)
             self._loop(stop, spin)
         finally:
             self.solver.close()
             executor.remove_node(self.node)
+
+    def _readers_missing(self) -> str:
+        """What revolution 0 still waits for: the counted readers of the blade state and surface writers and the
+        wait_for_reader_nodes on both topics ('' when none)."""
+        names = reader_names(self.p["wait_for_reader_nodes"])
+        return "; ".join(m for m in (
+            readers_missing(self.node, self.pub_state, "/rotor/blade_state", self.p["wait_for_subscribers"], names),
+            readers_missing(self.node, self.pub_surface, "/rotor/surface_pressure",
+                            self.p["wait_for_surface_subscribers"], names if self.p["publish_surface"] else ()))
+            if m)
+
+    def _wait_for_readers(self, stop, spin):
+        """Before revolution 0: until _readers_missing() is empty, stopped, or wait_for_subscribers_s (then said)."""
+        end = time.monotonic() + self.p["wait_for_subscribers_s"]
+        while (missing := self._readers_missing()) and not stop.is_set() and time.monotonic() < end:
+            spin(0.05)
+        if missing and not stop.is_set():
+            self.node.get_logger().warning(f"revolution 0 published after {self.p['wait_for_subscribers_s']:g} s "
+                                           f"without every reader: {missing}")
 
     def _loop(self, stop, spin):
         import rclpy

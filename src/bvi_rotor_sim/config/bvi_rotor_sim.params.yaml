@@ -10,6 +10,7 @@ bvi_rotor_sim:
     publish_surface: true
     wait_for_subscribers: 0       # before revolution 0, wait for this many /rotor/blade_state subscribers
     wait_for_surface_subscribers: 0  # and for this many matched /rotor/surface_pressure subscribers
+    wait_for_reader_nodes: ""     # and until these nodes (comma-separated) subscribe to both topics
     wait_for_subscribers_s: 30.0
     surface_every: 200            # surface pressure on the first revolution of a new solution and every k-th
     idle_after_revolutions: 100   # pace 0: revolutions of one solution at revolution_period_s, then ...

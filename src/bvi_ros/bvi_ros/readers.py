@@ -1,0 +1,23 @@
+"""Who reads a writer's topic: the start-up wait of a node whose first messages must reach named readers.
+
+DDS matches each writer-reader pair on its own, so a count of matched readers can be made up by readers of
+other processes (a second launch's controller and monitor, the study's watcher) before the one that must not
+miss the first message (the recorder) is matched: the wait is by count and by name.
+"""
+
+
+def reader_names(text: str) -> set:
+    """The node names of a comma-separated parameter ('bvi_recorder, bvi_acoustics'), blanks dropped."""
+    return {n.strip() for n in str(text).split(",") if n.strip()}
+
+
+def readers_missing(node, publisher, topic: str, count: int, names=()) -> str:
+    """'' once count readers are matched to publisher and every node in names subscribes to topic (a fully
+    qualified name, '/rotor/blade_state'); else what is missing, for a log line."""
+    matched = publisher.get_subscription_count()
+    absent = set(names)
+    if absent:
+        absent -= {i.node_name for i in node.get_subscriptions_info_by_topic(topic)}
+    parts = ([f"{matched} of {count} readers matched"] if matched < count else []) + \
+        ([f"not yet subscribed: {', '.join(sorted(absent))}"] if absent else [])
+    return f"{topic}: " + "; ".join(parts) if parts else ""
