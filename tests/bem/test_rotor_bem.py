@@ -199,3 +199,23 @@ def test_wake_tolerance_region_setting():
     assert FreeWakeInflow(HOVER, st.with_(wake_tolerance_core_region="first_revolution"))._core_region_m() is None
     with pytest.raises(ValueError, match="wake_tolerance_core_region"):
         st.with_(wake_tolerance_core_region="everywhere").validate(4)
+
+
+def test_factor_precision_float32_against_float64():
+    """factor_precision float32 (the default) stores the blade systems at half the memory; the hover potentials,
+    TE jumps and inflow agree with float64 to ~cond(A) * 6e-8, not bit for bit (the float32 factors are used)."""
+    kin = _kin(HOVER, 36)
+    out = {}
+    for prec in ("float64", "float32"):
+        fw = FreeWakeInflow(HOVER, BemSettings.coarse(n_azimuth=36, max_iterations=1, free_wake=False,
+                                                      factor_precision=prec))
+        fw.update(kin)
+        lu, piv = fw._systems[0]["solver"].lu
+        assert lu.dtype == fw._systems[0]["solver"].b.dtype == np.dtype(prec)
+        out[prec] = fw.phi.copy(), fw.wake.mu.copy(), fw.induced_velocity_m_s()
+    assert BemSettings().factor_precision == "float32"
+    for a, b in zip(out["float32"], out["float64"]):
+        err = np.linalg.norm(a - b) / np.linalg.norm(b)
+        assert 1e-9 < err < 1e-4, err
+    with pytest.raises(ValueError, match="factor_precision"):
+        BemSettings(factor_precision="float16").validate(4)

@@ -221,7 +221,7 @@ class FreeWakeInflow(InflowModel):
         te_l = np.concatenate([k * npb + g.te_lower for k in range(nb)])
         v_b = np.concatenate([np.concatenate([g.body_velocity_m_s[s], g.cap_velocity_m_s[s]]) for s in steps])
         return dict(steps=steps, centroid=pan.centroid, normal=pan.normal, v_b=v_b,
-                    solver=MorinoSolver(b, c, cw, te_u, te_l))
+                    solver=MorinoSolver(b, c, cw, te_u, te_l, dtype=np.dtype(st.factor_precision)))
 
     def portable(self):
         """A shallow copy to store (baseline_cache): without the LU factors (factor_systems rebuilds them in

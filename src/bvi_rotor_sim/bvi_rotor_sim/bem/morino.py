@@ -27,11 +27,14 @@ def system_matrix(c_body, c_wake=None, te_upper=None, te_lower=None):
 class MorinoSolver:
     """LU-factored Morino system for a fixed body and near-wake geometry."""
 
-    def __init__(self, b_body, c_body, c_wake=None, te_upper=None, te_lower=None):
-        self.b = b_body
+    def __init__(self, b_body, c_body, c_wake=None, te_upper=None, te_lower=None, dtype=np.float64):
+        """dtype: of the stored source matrix and LU factors (float32: half the memory and LU time; the solve's
+        relative error is then ~ cond(A) * 6e-8)."""
+        self.b = np.asarray(b_body, dtype=dtype)
         self.te_upper = None if te_upper is None else np.asarray(te_upper)
         self.te_lower = None if te_lower is None else np.asarray(te_lower)
-        self.lu = sla.lu_factor(system_matrix(c_body, c_wake, te_upper, te_lower),
+        a = system_matrix(c_body, c_wake, te_upper, te_lower)
+        self.lu = sla.lu_factor(a if a.dtype == dtype else a.astype(dtype, order="F"),
                                 overwrite_a=True, check_finite=False)
 
     def factors(self) -> dict:
@@ -49,10 +52,11 @@ class MorinoSolver:
 
     def solve(self, sigma, rhs_extra=None):
         """Panel potentials phi for source strengths sigma (+ an optional known right-hand side)."""
-        rhs = self.b @ sigma
+        rhs = self.b @ np.asarray(sigma, dtype=self.b.dtype)
         if rhs_extra is not None:
             rhs = rhs + rhs_extra
-        return sla.lu_solve(self.lu, rhs, check_finite=False)
+        rhs = rhs.astype(self.lu[0].dtype, copy=False)  # else LAPACK's getrs runs on an upcast copy of the factors
+        return sla.lu_solve(self.lu, rhs, check_finite=False).astype(np.float64, copy=False)
 
     def wake_jump(self, phi):
         return phi[..., self.te_upper] - phi[..., self.te_lower]

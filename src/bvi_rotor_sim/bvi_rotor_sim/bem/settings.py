@@ -81,6 +81,11 @@ class BemSettings:
     # wake) is rebuilt. The matrix is invariant under rigid blade motion and elastic/control
     # changes between coupling passes are near-rigid section rotations. 0: refactor every update.
     refactor_tolerance_chords: float = 0.01
+    # Precision of the stored blade systems (source matrix and LU factors): "float32" or "float64". Choice:
+    # float32, half the memory of every process's factors and 1.7x faster LU; on the converged default wake the
+    # potentials differ from float64 by 1.6e-5 RMS (cond_1(A) ~ 1e3), the surface pressure by 2.1e-5, the
+    # controller microphone's z by 0.003 dB, the plane BVISPL by 0.001 dB (BENCHMARKS.md factor_precision).
+    factor_precision: str = "float32"
     far_factor: float = 5.0  # panel influence: point singularity beyond this many diameters
     # Biot-Savart of the wake by a tree code (lattice_tree.py): leaves of block_ages x block_span
     # rings summed directly near a target, a node's ring dipole + quadrupole + octupole beyond
@@ -146,6 +151,7 @@ class BemSettings:
                   ("wake_velocity_stride", self.wake_velocity_stride >= 1, ">= 1"),
                   ("wake_velocity_stride_old", self.wake_velocity_stride_old >= 1, ">= 1"),
                   ("refactor_tolerance_chords", 0.0 <= self.refactor_tolerance_chords <= 0.1, "in [0, 0.1]"),
+                  ("factor_precision", self.factor_precision in ("float32", "float64"), "'float32' or 'float64'"),
                   ("far_factor", self.far_factor >= 2.0, ">= 2"),
                   ("far_field_ratio", self.far_field_ratio == 0 or self.far_field_ratio >= 2.0, "0 or >= 2"),
                   ("gust_min_age_deg", 0.0 <= self.gust_min_age_deg < 360.0 * self.n_spirals,
