@@ -116,6 +116,19 @@ def test_last_step_commands_the_best_point():
     assert r.step_undone and np.all(r.u_rad == 0.0) and "best measured point" in r.message
 
 
+def test_last_step_of_the_paper_law_keeps_the_last_point_and_says_so():
+    """Without a trust region the reference is the last measurement: a rising J is not undone, and the last
+    step keeps the command in force (the last measured point), named as such, not as the best one."""
+    z0, t = plant()
+    c = Controller(-0.5 * t, 1.0, 1e4, limits=NO_LIMITS)  # a wrong-sign gradient: J rises at every step
+    first = c.step(z0)
+    u_last = c.u.copy()
+    r = c.step(z0 + t @ c.u, last=True)
+    assert r.cost > first.cost and not r.step_undone
+    assert np.array_equal(r.u_rad, u_last) and np.any(u_last != 0.0)
+    assert "last measured point" in r.message and "best" not in r.message.split("(")[0]
+
+
 def test_no_confirmed_decrease_converges_at_the_best_point():
     """A wrong-sign gradient: every step raises J, the radius shrinks by 4 each time, and once it is below
     du_tol the loop stops at the best measured point (the baseline)."""

@@ -246,7 +246,11 @@ class Controller:
         stationary = self.trust is not None and self.radius < self.du_tol_rad
         if last or stationary:
             u_new, lim_msg, on_boundary = u_b.copy(), "", False
+            # Choice: the paper's law (no trust region) ends at the point it stands on, the last one measured: it
+            # keeps no best point, and the study compares that law as the paper states it
             msgs.append("trust radius below du_tol: the best measured point is kept" if stationary else
+                        f"last step: the last measured point (J {j_b:.6g}) stays in force (the paper's law keeps no "
+                        "best point)" if self.trust is None else
                         f"last step: the best measured point (J {j_b:.6g}) is commanded")
         else:
             try:
