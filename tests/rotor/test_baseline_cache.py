@@ -177,3 +177,26 @@ def test_code_hash_covers_the_numerical_core_not_the_node(tmp_path):
     assert digest() == before
     (pkg / "bem" / "wake.py").write_text((pkg / "bem" / "wake.py").read_text() + "\n# core edit\n")
     assert digest() != before
+
+
+def test_zero_command_solved_once_per_cache_folder(tmp_path, monkeypatch):
+    """RotorResponse.solve(0) with a cache folder: the first process solves the zero command from the baseline
+    and stores it, the next loads the same solution; other commands and a response without a folder solve."""
+    from bvi_rotor_sim.baseline_cache import CACHE_ENV
+    from bvi_rotor_sim.response import RotorResponse
+    monkeypatch.delenv(CACHE_ENV, raising=False)
+    case = load_case(CASE)
+    zero = np.zeros((2, case.discretisation.n_azimuth))
+    logs = []
+    a = RotorResponse(case, "torsion_only", "uniform", cache_dir=str(tmp_path), log=logs.append).solve(zero)
+    b = RotorResponse(case, "torsion_only", "uniform", cache_dir=str(tmp_path), log=logs.append).solve(zero)
+    said = [line.split(" /")[0] for line in logs if line.startswith("uncontrolled")]
+    assert said == ["uncontrolled solution: solved and stored", "uncontrolled solution: loaded"], logs
+    np.testing.assert_array_equal(a.cn_m2, b.cn_m2)
+    assert len(list(tmp_path.glob("*-zero-command.pkl"))) == 1
+    response = RotorResponse(case, "torsion_only", "uniform", cache_dir=str(tmp_path), log=logs.append)
+    pushed = response.solve(zero + 20.0)
+    assert len(logs) == 4 and not np.allclose(pushed.cn_m2, a.cn_m2)  # a baseline load, no zero-command line
+    uncached = RotorResponse(case, "torsion_only", "uniform", log=logs.append).solve(zero)
+    assert len(logs) == 4
+    np.testing.assert_allclose(uncached.cn_m2, a.cn_m2, rtol=1e-12, atol=1e-12)

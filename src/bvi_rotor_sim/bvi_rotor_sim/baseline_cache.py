@@ -4,7 +4,8 @@ The rotor node, the controller's plant and every identification worker start fro
 With a cache folder (RotorResponse passes it: its argument, or the environment variable BVI_BASELINE_CACHE
 that `bvi.py` sets for the nodes it starts) the first process solves it under a file lock and the others
 wait and load it, instead of all solving it at once on the same cores. The key covers the whole case,
-the model, the inflow model and the rotor package's source code.
+the model, the inflow model and the rotor package's source code. The zero command's re-solve from the
+baseline (the uncontrolled solution on the path of every command) is shared the same way.
 """
 import fcntl
 import shutil
@@ -13,6 +14,7 @@ import json
 import os
 import pickle
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from .provenance import package_sources, source_digest
@@ -38,6 +40,40 @@ def baseline_key(case, model: str, inflow_name: str) -> str:
     return f"baseline-{model}-{inflow_name}-" + hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
+@contextmanager
+def _exclusive(folder: Path, key: str):
+    """Hold `<key>.lock` in folder (created): one process computes, the others wait here, then load.
+    Yields the seconds waited for the lock."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / f"{key}.lock", "w") as lock:
+        t0 = time.perf_counter()
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield time.perf_counter() - t0
+
+
+def _load(path: Path, key: str, log):
+    """The dict stored at path under key, or None (said in the log) if absent, of another key or unreadable."""
+    if not path.exists():
+        return None
+    try:
+        with open(path, "rb") as fh:
+            stored = pickle.load(fh)
+        if stored.get("key") == key:
+            return stored
+        log(f"baseline: {path} holds key {stored.get('key')!r}, not {key!r}: solving again")
+    except (OSError, EOFError, pickle.UnpicklingError, AttributeError, KeyError) as exc:
+        log(f"baseline: {path} unreadable ({type(exc).__name__}: {exc}): solving again")
+    return None
+
+
+def _store(path: Path, payload: dict):
+    """Write payload to path atomically (a reader never sees half a file)."""
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    with open(tmp, "wb") as fh:
+        pickle.dump(payload, fh, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+
+
 def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cache_dir=None, log=print):
     """(solution, inflow) of the uncontrolled case: solve(case, model=, inflow=make_inflow()), or the
     cached result for the same key. The returned inflow is the converged state (LU factors rebuilt)."""
@@ -45,36 +81,40 @@ def solved_baseline(case, model: str, inflow_name: str, make_inflow, solve, cach
         inflow = make_inflow()
         return solve(case, model=model, inflow=inflow), inflow
     folder = Path(cache_dir)
-    folder.mkdir(parents=True, exist_ok=True)
     key = baseline_key(case, model, inflow_name)
     path = folder / f"{key}.pkl"
-    with open(folder / f"{key}.lock", "w") as lock:
-        t0 = time.perf_counter()
-        fcntl.flock(lock, fcntl.LOCK_EX)  # one process solves; the others wait here, then load
-        waited = time.perf_counter() - t0
-        if path.exists():
-            try:
-                with open(path, "rb") as fh:
-                    stored = pickle.load(fh)
-                if stored.get("key") == key:
-                    inflow = stored["inflow"]
-                    _factors(inflow, folder, key)
-                    log(f"baseline: loaded {path} (waited {waited:.1f} s for the lock)")
-                    return stored["solution"], inflow
-                log(f"baseline: {path} holds key {stored.get('key')!r}, not {key!r}: solving again")
-            except (OSError, EOFError, pickle.UnpicklingError, AttributeError, KeyError) as exc:
-                log(f"baseline: {path} unreadable ({type(exc).__name__}: {exc}): solving again")
+    with _exclusive(folder, key) as waited:
+        stored = _load(path, key, log)
+        if stored is not None:
+            inflow = stored["inflow"]
+            _factors(inflow, folder, key)
+            log(f"baseline: loaded {path} (waited {waited:.1f} s for the lock)")
+            return stored["solution"], inflow
         inflow = make_inflow()
         solution = solve(case, model=model, inflow=inflow)
         inflow = inflow.portable() if hasattr(inflow, "portable") else inflow  # what the model stores of itself
-        tmp = path.with_suffix(f".tmp{os.getpid()}")
-        with open(tmp, "wb") as fh:
-            pickle.dump({"key": key, "solution": solution, "inflow": inflow}, fh, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(tmp, path)
+        _store(path, {"key": key, "solution": solution, "inflow": inflow})
         _factors(inflow, folder, key)  # as the loading processes do: the same state everywhere
         log(f"baseline: solved and stored {path}")
         return solution, inflow
 
+
+def uncontrolled_solution(case, model: str, inflow_name: str, solve_zero, cache_dir, log=print):
+    """The zero command's solution, solve_zero() (the re-solve from the baseline that every command takes),
+    once per cache folder: the rotor node, the plant and the workers of a run all need it at their start,
+    and it is the same computation in each."""
+    folder = Path(cache_dir)
+    key = baseline_key(case, model, inflow_name) + "-zero-command"
+    path = folder / f"{key}.pkl"
+    with _exclusive(folder, key) as waited:
+        stored = _load(path, key, log)
+        if stored is not None:
+            log(f"uncontrolled solution: loaded {path} (waited {waited:.1f} s for the lock)")
+            return stored["solution"]
+        solution = solve_zero()
+        _store(path, {"key": key, "solution": solution})
+        log(f"uncontrolled solution: solved and stored {path}")
+        return solution
 
 
 def _factors(inflow, folder: Path, key: str):

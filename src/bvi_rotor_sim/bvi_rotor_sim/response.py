@@ -11,7 +11,9 @@ identification database was built from.
 import copy
 import os
 
-from .baseline_cache import CACHE_ENV, solved_baseline
+import numpy as np
+
+from .baseline_cache import CACHE_ENV, solved_baseline, uncontrolled_solution
 from .inflow import make_inflow
 
 
@@ -60,7 +62,14 @@ class RotorResponse:
 
     def solve(self, torque_nm, prepare=None):
         """The periodic solution under torque_nm, warm-started from the baseline and a copy of its inflow.
-        prepare(inflow): called with that copy before the solve (a benchmark's progress hook and counters)."""
+        prepare(inflow): called with that copy before the solve (a benchmark's progress hook and counters).
+        With a cache folder the zero command is solved once and shared (baseline_cache.uncontrolled_solution)."""
+        if prepare is None and self.cache_dir and torque_nm is not None and not np.any(torque_nm):
+            return uncontrolled_solution(self.case, self.model, self.inflow_name,
+                                         lambda: self._resolve(torque_nm), self.cache_dir, log=self._log)
+        return self._resolve(torque_nm, prepare)
+
+    def _resolve(self, torque_nm, prepare=None):
         base = self.baseline
         inflow = None if self._baseline_inflow is None else copy.deepcopy(self._baseline_inflow)
         if prepare is not None and inflow is not None:
