@@ -2,10 +2,13 @@
 converged state: identification cases (single inputs, the database's amplitudes) and the command at the
 controller's limits (the slowest direction of bench_coupled). Prints one line per solve.
 
-    .venv/bin/python bench/resolve_cases.py [--case FILE] [--setting NAME=VALUE ...] [--cache DIR]   (bvi.py env first)
+    .venv/bin/python bench/resolve_cases.py [--case FILE] [--setting NAME=VALUE ...] [--cache DIR]
+        [--resolve-setting NAME=VALUE ...]   (bvi.py env first)
 
 Without --setting the baseline comes from (or goes to) cache/baselines, as the nodes share it; with a BemSettings
 change it is solved here (the cache key does not know the settings), or taken from --cache DIR, a folder of its own.
+--resolve-setting changes BemSettings fields of the converged baseline state only, which is then factored again
+(timed): the re-solves of one baseline side by side, e.g. factor_precision=float64 against float32.
 """
 import argparse
 import copy
@@ -32,6 +35,8 @@ def main(argv=None) -> int:
     ap.add_argument("--case", default=str(ROOT / "src/bvi_rotor_sim/config/hart2_default.yaml"))
     ap.add_argument("--setting", action="append", default=[], metavar="NAME=VALUE", help="a BemSettings field")
     ap.add_argument("--cache", help="baseline cache folder (default: cache/baselines without --setting, none with)")
+    ap.add_argument("--resolve-setting", action="append", default=[], metavar="NAME=VALUE",
+                    help="a BemSettings field of the baseline state the re-solves start from")
     a = ap.parse_args(argv)
     case = load_case(a.case)
     changed = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in a.setting)}
@@ -42,6 +47,13 @@ def main(argv=None) -> int:
                                cache_dir=cache, log=lambda text: print(text, flush=True))
     print(f"baseline: {time.perf_counter() - t0:.1f} s here (solved in {base.solve_wall_s:.1f} s), "
           f"{len(base.inflow_history)} passes, {len(fw.history)} wake iterations, converged {base.converged}", flush=True)
+    again = {k: yaml.safe_load(v) for k, _, v in (item.partition("=") for item in a.resolve_setting)}
+    if again:
+        import dataclasses
+        fw.settings = dataclasses.replace(fw.settings, **again)
+        t = time.perf_counter()
+        fw.factor_systems()
+        print(f"baseline state with {again}: factored again in {time.perf_counter() - t:.1f} s", flush=True)
     ctrl, inverse = _controller_and_inverse(case, base)
     solves = []
     for j, amp in CASES:
