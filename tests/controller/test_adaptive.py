@@ -91,6 +91,27 @@ def test_guards_reject_bad_updates_and_leave_t_unchanged():
     assert np.trace(m.covariance) <= np.trace(m.p0) * (1 + 1e-12)
 
 
+def test_no_update_from_a_step_whose_change_is_below_the_noise():
+    """With the identification's noise estimate (noise_db) the update needs |T du|_W >= min_signal_to_noise x
+    sqrt(2) |sigma|_W (4.9 dB for sigma = 0.5 dB on 12 outputs): a 0.005 deg step (|T du| 0.24 dB) is skipped,
+    a 0.2 deg step (9.5 dB) is used; without an estimate (a constant T), or with the gate off, the small one
+    updates."""
+    from types import SimpleNamespace
+    z0, t, _, _ = plant()
+    noisy_base = SimpleNamespace(gradient=lambda u: t, noise_db=np.full(12, 0.5))
+    m = AdaptiveGradient(noisy_base, 8, RlsSettings(min_step_rad=1e-9))
+    small = np.deg2rad(0.005) / np.sqrt(8) * np.ones(8)
+    ok, why = m.observe(np.zeros(8), z0, small, z0 + 1.1 * t @ small, WZ, WU)
+    assert not ok and "noise of a measured difference" in why and m.updates == 0
+    big = np.deg2rad(0.2) / np.sqrt(8) * np.ones(8)
+    ok, why = m.observe(np.zeros(8), z0, big, z0 + 1.1 * t @ big, WZ, WU)
+    assert ok and m.updates == 1
+    plain = AdaptiveGradient(t, 8, RlsSettings(min_step_rad=1e-9))
+    assert plain.observe(np.zeros(8), z0, small, z0 + 1.1 * t @ small, WZ, WU)[0]
+    off = AdaptiveGradient(noisy_base, 8, RlsSettings(min_step_rad=1e-9, min_signal_to_noise=0.0))
+    assert off.observe(np.zeros(8), z0, small, z0 + 1.1 * t @ small, WZ, WU)[0]
+
+
 def test_condition_guard():
     t = np.zeros((12, 8))
     t[:, 0] = 1.0  # T of rank 1: with Wu = 0, T'Wz T is singular
@@ -102,7 +123,8 @@ def test_condition_guard():
 
 
 @pytest.mark.parametrize("kw, word", [(dict(forgetting=0.3), "forgetting"), (dict(min_step_rad=0.0), "min_step"),
-                                      (dict(max_condition=-1.0), "max_condition")])
+                                      (dict(max_condition=-1.0), "max_condition"),
+                                      (dict(min_signal_to_noise=-1.0), "min_signal_to_noise")])
 def test_bad_settings_are_named(kw, word):
     with pytest.raises(AdaptiveError, match=word):
         RlsSettings(**kw)

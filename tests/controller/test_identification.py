@@ -64,6 +64,22 @@ def test_quadratic_plant_gradient_within_one_percent_and_loop_converges():
     assert j(r.u_rad) <= j(np.zeros(8))
 
 
+def test_noise_estimate_from_the_fit_residuals():
+    """noise_db: the pairwise fits' residual RMS per degree of freedom. A noise-free quadratic plant: ~0; the
+    same plant with N(0, 0.5 dB) on every output of every case: 0.5 dB within the estimate's spread (8 inputs x
+    2 dof per output, the baseline shared by the 8 fits: RMS over the outputs 0.42-0.59 dB over 20 seeds)."""
+    plant = QuadraticPlant(2)
+    design = DatabaseDesign()
+    clean = identify(run_database(plant, design, plant_key="quad", model="synthetic"))
+    assert np.all(clean.noise_db < 1e-9)
+    rng = np.random.default_rng(3)
+    noisy = identify(run_database(lambda u: plant(u) + 0.5 * rng.standard_normal(12), design, plant_key="quad",
+                                  model="synthetic"))
+    assert noisy.noise_db.shape == (12,)
+    assert 0.38 < float(np.sqrt(np.mean(noisy.noise_db ** 2))) < 0.62
+    assert np.all((noisy.noise_db > 0.15) & (noisy.noise_db < 1.0))
+
+
 def test_degree_one_fit_is_the_least_squares_secant():
     """Degree 1 on a quadratic plant: slope = a_ij exactly (symmetric +- amplitudes cancel b_ij)."""
     plant = QuadraticPlant(1)

@@ -32,6 +32,12 @@ class RlsSettings:
     min_step_rad: float = np.deg2rad(0.005)  # ||du|| below this carries no information above the solver noise
     max_relative_change: float = 1.0  # |C|_W <= this x |T0(0)|_W
     max_condition: float = 1e12  # of T'Wz T + Wu
+    # An update needs the step's predicted output change |T du|_W at least this many times the noise of a measured
+    # difference, sqrt(2) |sigma|_W with sigma the identification's fit residual per output (the gradient model's
+    # noise_db); 0: no such gate. Choice: 2. Below it the secant is mostly the plant's noise: in the default study's
+    # both-sides stage the 0.01-0.02 deg steps against sigma of 1.5-2.2 dB on the dominant outputs drove the
+    # correction to 0.78 x |T0| in 10 steps.
+    min_signal_to_noise: float = 2.0
 
     def __post_init__(self):
         if not 0.5 <= self.forgetting <= 1.0:
@@ -39,6 +45,8 @@ class RlsSettings:
         for name in ("initial_covariance_per_rad2", "min_step_rad", "max_relative_change", "max_condition"):
             if not getattr(self, name) > 0.0:
                 raise AdaptiveError(f"adaptive.{name}={getattr(self, name)}: must be > 0")
+        if not self.min_signal_to_noise >= 0.0:
+            raise AdaptiveError(f"adaptive.min_signal_to_noise={self.min_signal_to_noise}: must be >= 0")
 
 
 def _weighted_norm(a, wz) -> float:
@@ -74,6 +82,14 @@ class AdaptiveGradient:
         if step < s.min_step_rad:
             return False, f"gradient update skipped: step {step:.3g} rad < {s.min_step_rad:.3g} rad (no excitation)"
         t_mid = self.gradient(0.5 * (u_a + u_b))
+        noise = getattr(self.base, "noise_db", None)
+        if s.min_signal_to_noise > 0.0 and noise is not None and np.all(np.isfinite(noise)):
+            signal = _weighted_norm((t_mid @ du)[:, None], wz)
+            floor = np.sqrt(2.0) * _weighted_norm(np.asarray(noise, dtype=float)[:, None], wz)
+            if signal < s.min_signal_to_noise * floor:
+                return False, (f"gradient update skipped: the {np.rad2deg(step):.3g} deg step's predicted change "
+                               f"{signal:.3g} dB (weighted) < {s.min_signal_to_noise:g} x the noise of a measured "
+                               f"difference {floor:.3g} dB (the identification's fit residual)")
         e = dz - t_mid @ du
         pdu = self.covariance @ du
         k = pdu / (s.forgetting + du @ pdu)

@@ -159,7 +159,8 @@ def load_config(path=None, overrides: dict = None) -> ControllerConfig:
             raise ConfigError(f"{path}: adaptive.gradient_update={update!r}: allowed {', '.join(GRADIENT_UPDATES)}")
         rls = RlsSettings(g("adaptive.forgetting", lo=0.5, hi=1), 1.0 / np.deg2rad(g("adaptive.prior_step_deg", lo=1e-6, hi=10)) ** 2,
                           np.deg2rad(g("adaptive.min_step_deg", lo=1e-9, hi=10)),
-                          g("adaptive.max_relative_change", lo=1e-9, hi=100), g("adaptive.max_condition", lo=1, hi=1e300))
+                          g("adaptive.max_relative_change", lo=1e-9, hi=100), g("adaptive.max_condition", lo=1, hi=1e300),
+                          g("adaptive.min_signal_to_noise", lo=0, hi=100))
     except (TrustRegionError, AdaptiveError) as exc:
         raise ConfigError(f"{path}: {exc}") from None
     design = DatabaseDesign(window.n_controls, tuple(np.deg2rad(g("identification.amplitudes_deg", kind=list, lo=1e-6, hi=5))),

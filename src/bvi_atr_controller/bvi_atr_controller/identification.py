@@ -21,6 +21,9 @@ class PolynomialGradient:
     r2: np.ndarray  # (n_z, n_u) coefficient of determination per pair (NaN where z_i does not vary with u_j)
     n_points: np.ndarray  # (n_u,) cases used per input
     combined_rms_db: float  # rms error of the superposition prediction on the combined cases (NaN if none)
+    # (n_z,) the measurement noise of each output estimated from the pairwise fits: residual RMS over all of them,
+    # per degree of freedom left (NaN if no fit has any); None: unknown
+    noise_db: np.ndarray = None
 
     @property
     def degree(self) -> int:
@@ -65,6 +68,7 @@ def fit_gradient(u_rad, z_db, degree: int = 2, zero_tol_rad: float = 0.0) -> Pol
     icpt = np.zeros((n_z, n_u))
     r2 = np.full((n_z, n_u), np.nan)
     npts = np.zeros(n_u, dtype=int)
+    ss_res, dof = np.zeros(n_z), 0
     for j in range(n_u):
         rows = base | (nonzero[:, j] & (nonzero.sum(axis=1) == 1))
         x = u[rows, j]
@@ -75,10 +79,13 @@ def fit_gradient(u_rad, z_db, degree: int = 2, zero_tol_rad: float = 0.0) -> Pol
         sol = np.linalg.lstsq(v, z[rows], rcond=None)[0]  # (degree+1, n_z)
         icpt[:, j], coef[:, j, :] = sol[0], sol[1:].T
         fit = v @ sol
+        ss_res += np.sum((z[rows] - fit) ** 2, axis=0)
+        dof += int(rows.sum()) - (degree + 1)
         for i in range(n_z):
             r2[i, j] = _r2(z[rows, i], fit[:, i])
         npts[j] = int(rows.sum())
-    model = PolynomialGradient(coef, icpt, z[base].mean(axis=0), r2, npts, np.nan)
+    noise = np.sqrt(ss_res / dof) if dof > 0 else np.full(n_z, np.nan)
+    model = PolynomialGradient(coef, icpt, z[base].mean(axis=0), r2, npts, np.nan, noise)
     comb = nonzero.sum(axis=1) > 1
     if comb.any():
         pred = np.array([model.predict(uc) for uc in u[comb]])

@@ -34,6 +34,7 @@ adaptive:                     # online update of T from the loop's measurements 
   min_step_deg: 0.005         # smaller steps do not update T (solver noise ~0.05 dB would dominate the secant)
   max_relative_change: 1.0    # |C| <= this x |T_identified| (Frobenius), else the update is rejected
   max_condition: 1.0e12       # of T'Wz T + Wu, else the update is rejected
+  min_signal_to_noise: 2.0    # |T du| below this x the noise of a measured difference (the identification's fit residual): no update
 identification:
   degree: 2                   # least-squares polynomial degree of each z_i in each u_j
   amplitudes_deg: [0.1, 0.2]  # each input alone at +- these amplitudes
