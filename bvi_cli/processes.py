@@ -57,6 +57,43 @@ def reserve_domain(rng: random.Random = None) -> str:
                        "set ROS_DOMAIN_ID")
 
 
+def shm_segments_in_use(proc="/proc") -> set:
+    """Paths under /dev/shm that a live process has open or mapped (its fds and /proc/PID/maps)."""
+    used = set()
+    for pid in (d for d in os.listdir(proc) if d.isdigit()):
+        try:
+            for fd in os.listdir(f"{proc}/{pid}/fd"):
+                target = os.readlink(f"{proc}/{pid}/fd/{fd}")
+                if target.startswith("/dev/shm/"):
+                    used.add(target)
+            with open(f"{proc}/{pid}/maps") as fh:
+                used.update(line.split(None, 5)[5].strip() for line in fh
+                            if line.count(" ") >= 5 and "/dev/shm/" in line)
+        except OSError:  # gone meanwhile, or not ours to read
+            continue
+    return {u.removesuffix(" (deleted)") for u in used}
+
+
+def remove_stale_shm(root="/dev/shm", proc="/proc") -> list:
+    """Remove the Fast DDS shared-memory files (fastrtps_*, sem.fastrtps_*) that no live process holds: those
+    of killed nodes. Files in use are kept: removing them cuts every running participant on the host off its
+    peers (measured: a publisher and a subscriber of another domain, UDPv4-only transports, received nothing
+    after `rm /dev/shm/fastrtps_*`; two studies beside a CI run stalled so). The removed paths."""
+    root_path = Path(root)
+    if not root_path.is_dir():
+        return []
+    in_use = shm_segments_in_use(proc)
+    removed = []
+    for f in sorted(root_path.iterdir()):
+        if f.name.startswith(("fastrtps_", "sem.fastrtps_")) and str(f) not in in_use:
+            try:
+                f.unlink()
+                removed.append(str(f))
+            except OSError:
+                pass
+    return removed
+
+
 def isolated_env(base=None, domain_id=None) -> dict:
     """This run's own ROS domain (domain_id, else ROS_DOMAIN_ID if set, else an unused one: reserve_domain),
     localhost discovery unless the environment names another range, UDP only."""
