@@ -51,7 +51,7 @@ def _exclusive(folder: Path, key: str):
         yield time.perf_counter() - t0
 
 
-def _load(path: Path, key: str, log):
+def _load(path: Path, key: str, log, what: str = "baseline"):
     """The dict stored at path under key, or None (said in the log) if absent, of another key or unreadable."""
     if not path.exists():
         return None
@@ -60,9 +60,9 @@ def _load(path: Path, key: str, log):
             stored = pickle.load(fh)
         if stored.get("key") == key:
             return stored
-        log(f"baseline: {path} holds key {stored.get('key')!r}, not {key!r}: solving again")
+        log(f"{what}: {path} holds key {stored.get('key')!r}, not {key!r}: solving again")
     except (OSError, EOFError, pickle.UnpicklingError, AttributeError, KeyError) as exc:
-        log(f"baseline: {path} unreadable ({type(exc).__name__}: {exc}): solving again")
+        log(f"{what}: {path} unreadable ({type(exc).__name__}: {exc}): solving again")
     return None
 
 
@@ -107,7 +107,7 @@ def uncontrolled_solution(case, model: str, inflow_name: str, solve_zero, cache_
     key = baseline_key(case, model, inflow_name) + "-zero-command"
     path = folder / f"{key}.pkl"
     with _exclusive(folder, key) as waited:
-        stored = _load(path, key, log)
+        stored = _load(path, key, log, "uncontrolled solution")
         if stored is not None:
             log(f"uncontrolled solution: loaded {path} (waited {waited:.1f} s for the lock)")
             return stored["solution"]
