@@ -15,7 +15,7 @@ def _node(wait, wait_s, matched, names="", readers=()):
     from bvi_acoustics.node import AcousticsNode
     n = AcousticsNode.__new__(AcousticsNode)  # no ROS node: only what _readers_ready uses
     n.p = {"wait_for_subscribers": wait, "wait_for_subscribers_s": wait_s, "wait_for_reader_nodes": names}
-    n.pub_harm = SimpleNamespace(get_subscription_count=lambda: matched[0])
+    n.pub_harm = n.pub_signals = n.pub_map = SimpleNamespace(get_subscription_count=lambda: matched[0])
     n.node = SimpleNamespace(get_subscriptions_info_by_topic=lambda topic: [SimpleNamespace(node_name=r)
                                                                              for r in readers])
     n._readers_ok, n._readers_since = False, None
@@ -46,8 +46,10 @@ def test_no_wait_by_default():
 def test_waits_for_the_named_readers_too():
     """The count made up by other readers (a second launch's controller and monitor) before the recorder's
     match: not ready until the named recorder subscribes."""
-    readers = ["bvi_launch_monitor", "bvi_atr_controller"]
-    n = _node(2, 60.0, [2], names="bvi_recorder", readers=readers)
+    readers, matched = ["bvi_launch_monitor", "bvi_atr_controller"], [2]
+    n = _node(2, 60.0, matched, names="bvi_recorder", readers=readers)
     assert not n._readers_ready()
     readers.append("bvi_recorder")
+    assert not n._readers_ready()  # on the graph, not yet matched to the writers
+    matched[0] = 3
     assert n._readers_ready()

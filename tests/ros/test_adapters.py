@@ -178,8 +178,11 @@ once and published again for the unchanged surface."""
         procs.append(start([sys.executable, str(ROOT / "tests/ros/surface_stand_in.py"), "first-only", str(every),
                             "--subscribers", "2"],
                            env, tmp_path / "stand.log"))
+        # the recorder's harmonics reader on the graph is not yet matched to the acoustics' writer: the node waits
+        # for it as the launcher has it do (harmonics of revolutions 0-3 were lost in 1 of ~10 runs without)
         procs.append(start([sys.executable, "-m", "bvi_acoustics.node", "--ros-args", "-p", "map_n_x:=5",
-                            "-p", "map_n_y:=4", "-p", "noise_map_every:=2"], env, tmp_path / "acoustics.log"))
+                            "-p", "map_n_y:=4", "-p", "noise_map_every:=2", "-p", "wait_for_subscribers:=1",
+                            "-p", "wait_for_reader_nodes:=bvi_recorder"], env, tmp_path / "acoustics.log"))
         assert wait_for_line(tmp_path / "acoustics.log", "waiting for /rotor/info", 60)
         ok, probe = wait_for_graph(env, {"/rotor/surface_pressure": (1, 2), "/rotor/blade_state": (0, 3),
                                          "/acoustics/bpf_harmonics": (1, 1)}, 60)

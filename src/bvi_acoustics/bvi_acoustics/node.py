@@ -379,8 +379,12 @@ class AcousticsNode:
             now = time.monotonic()
             if self._readers_since is None:
                 self._readers_since = now
-            missing = readers_missing(self.node, self.pub_harm, HARMONICS_TOPIC, self.p["wait_for_subscribers"],
-                                      reader_names(self.p["wait_for_reader_nodes"]))
+            names = reader_names(self.p["wait_for_reader_nodes"])
+            missing = readers_missing(self.node, self.pub_harm, HARMONICS_TOPIC, self.p["wait_for_subscribers"], names)
+            if names and not missing:  # the named readers of the signals and the map too (each pair matches alone)
+                missing = "; ".join(m for m in (
+                    readers_missing(self.node, self.pub_signals, "/acoustics/mic_signals", 0, names),
+                    readers_missing(self.node, self.pub_map, "/acoustics/noise_map", 0, names)) if m)
             self._readers_ok = not missing or now - self._readers_since > self.p["wait_for_subscribers_s"]
         return self._readers_ok
 

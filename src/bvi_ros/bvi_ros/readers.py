@@ -12,12 +12,16 @@ def reader_names(text: str) -> set:
 
 
 def readers_missing(node, publisher, topic: str, count: int, names=()) -> str:
-    """'' once count readers are matched to publisher and every node in names subscribes to topic (a fully
-    qualified name, '/rotor/blade_state'); else what is missing, for a log line."""
+    """'' once count readers are matched to publisher, every node in names subscribes to topic (a fully
+    qualified name, '/rotor/blade_state') and, with names, every reader the graph shows is matched (a reader on
+    the graph is not yet matched to this writer); else what is missing, for a log line."""
     matched = publisher.get_subscription_count()
-    absent = set(names)
+    absent, known = set(names), None
     if absent:
-        absent -= {i.node_name for i in node.get_subscriptions_info_by_topic(topic)}
+        infos = node.get_subscriptions_info_by_topic(topic)
+        absent -= {i.node_name for i in infos}
+        known = len(infos)
     parts = ([f"{matched} of {count} readers matched"] if matched < count else []) + \
-        ([f"not yet subscribed: {', '.join(sorted(absent))}"] if absent else [])
+        ([f"not yet subscribed: {', '.join(sorted(absent))}"] if absent else []) + \
+        ([f"{matched} of the {known} readers on the graph matched"] if known is not None and matched < known else [])
     return f"{topic}: " + "; ".join(parts) if parts else ""
