@@ -2,7 +2,8 @@
 
 DDS matches each writer-reader pair on its own, so a count of matched readers can be made up by readers of
 other processes (a second launch's controller and monitor, the study's watcher) before the one that must not
-miss the first message (the recorder) is matched: the wait is by count and by name.
+miss the first message (the recorder) is matched: the wait is by count and by name, and a reader on the graph
+counts only once the writer's matched count covers every reader the graph shows (discovery comes before matching).
 """
 
 
